@@ -28,7 +28,7 @@ with private_package("turntrac"):
     from turntrac.classical import RHEOLOGICAL, SOIL_MODELS
     from turntrac.coupling import IDEAL, JANOSI
     from turntrac.parameters import COUPLING_RANGES
-    from turntrac.validation import check_range
+    from turntrac.validation import check_range, check_ranges, range_table
     from turntrac.fmi_description import VariableSpec, complete_model_description, register_variables
     from turntrac.kinematics import R_STRAIGHT
     from turntrac.soil_cells import N_CELLS
@@ -154,6 +154,10 @@ _INPUTS = tuple(s.name for s in VARIABLES if s.causality == "input" and s.name n
 _COUPLING_OUTPUTS = ("thrust_left", "thrust_right", "resist_left", "resist_right", "F_lat_left", "F_lat_right",
                      "M_lat", "Fx", "Fy", "Mz", "u_lin", "w_lin", "omega_lin", "dthrust_left", "dthrust_right")
 _OUTPUTS = tuple(s for s in VARIABLES if s.causality == "output" and s.name not in _COUPLING_OUTPUTS)
+_REAL_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Real")
+_BOOLEAN_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Boolean")
+_ALL_REAL_OUTPUTS = _REAL_OUTPUTS + _COUPLING_OUTPUTS  # in the order _publish computes them
+_COUPLING_TABLE = range_table(VEHICLE_RANGES, _COUPLING_INPUTS)
 _N_CELLS_RANGE = next((s.min, s.max) for s in VARIABLES if s.name == "n_cells")
 
 
@@ -198,33 +202,30 @@ class TerrainTrack(Fmi2Slave):
 
     def _coupling_inputs(self):
         """The coupling inputs (belt speeds, w, yaw rate), each checked against its range."""
-        coupling = [float(getattr(self, n)) for n in _COUPLING_INPUTS]
-        for name, value in zip(_COUPLING_INPUTS, coupling):
-            lo, hi, lo_open, hi_open, unit, _ = VEHICLE_RANGES[name]
-            check_range(name, value, lo, hi, lo_open, hi_open, unit)
-        return coupling
+        return check_ranges(_COUPLING_TABLE, [float(getattr(self, n)) for n in _COUPLING_INPUTS])
 
-    def _publish(self, model, result, coupling):
+    def _publish(self, model, result, inputs, coupling):
         """Write the steady/soil outputs and the coupling forces at the coupling inputs ``coupling``
-        (checked by :meth:`_coupling_inputs`).
+        (checked by :meth:`_coupling_inputs`) for the vehicle inputs ``inputs``.
 
         Every value is computed and checked finite before the first is written: a refused step leaves
         all outputs as they were."""
-        outputs = [(spec.name, bool(getattr(result, spec.name)) if spec.kind == "Boolean"
-                    else float(getattr(result, spec.name))) for spec in _OUTPUTS]
-        W, B, L, b = (float(getattr(self, n)) for n in ("W", "B", "L", "b"))
+        W, B, L, b = inputs[2:6]
         per, (Fx, Fy, Mz), _ = model.ground_forces(result, *coupling, W, B, L, b)
         (T_l, r_l, f_l, m_l, dT_l), (T_r, r_r, f_r, m_r, dT_r) = per
-        values = [T_l, T_r, r_l, r_r, f_l, f_r, m_l + m_r, Fx, Fy, Mz, float(result.v), coupling[2], coupling[3],
-                  dT_l, dT_r]
-        outputs += [(name, float(value)) for name, value in zip(_COUPLING_OUTPUTS, values)]
-        for name, value in outputs:
-            if type(value) is float and not math.isfinite(value):
-                raise _NotFinite(f"output {name} = {value!r} is not finite at the inputs "
-                                 + ", ".join(f"{n} = {float(getattr(self, n))!r}" for n in _INPUTS + _COUPLING_INPUTS)
-                                 + "; the step is refused and the state kept")
-        for name, value in outputs:
-            setattr(self, name, value)
+        values = [getattr(result, n) for n in _REAL_OUTPUTS]
+        values += [T_l, T_r, r_l, r_r, f_l, f_r, m_l + m_r, Fx, Fy, Mz, result.v, coupling[2], coupling[3], dT_l, dT_r]
+        if not math.isfinite(sum(values)):  # (no sum of these outputs comes near overflow)
+            name, value = next((n, x) for n, x in zip(_ALL_REAL_OUTPUTS, values)
+                               if not math.isfinite(x))
+            raise _NotFinite(f"output {name} = {float(value)!r} is not finite at the inputs "
+                             + ", ".join(f"{n} = {x!r}" for n, x in zip(_INPUTS + _COUPLING_INPUTS,
+                                                                         inputs + tuple(coupling)))
+                             + "; the step is refused and the state kept")
+        d = self.__dict__
+        d.update(zip(_ALL_REAL_OUTPUTS, map(float, values)))
+        for n in _BOOLEAN_OUTPUTS:
+            d[n] = bool(getattr(result, n))
 
     def _refused(self, err, suffix=""):
         """A refused value: its message (variable, value, valid range) logged with status fmi2Error."""
@@ -244,8 +245,11 @@ class TerrainTrack(Fmi2Slave):
             raise InputRangeError(f"n_cells = {n} is outside its valid range [{lo:g}, {hi:g}]")
 
     def _check_step(self, current_time, step_size):
+        max_step = self.max_step
+        if math.isfinite(current_time) and 0.0 < max_step <= _MAX_STEP_LIMIT and 0.0 < step_size <= max_step:
+            return
         check_range("current communication point", float(current_time), unit="s")
-        max_step = check_range("max_step", float(self.max_step), 0.0, _MAX_STEP_LIMIT, lo_open=True, unit="s")
+        max_step = check_range("max_step", float(max_step), 0.0, _MAX_STEP_LIMIT, lo_open=True, unit="s")
         check_range("step size", float(step_size), 0.0, max_step, lo_open=True, unit="s")
 
     def _start(self):
@@ -253,7 +257,8 @@ class TerrainTrack(Fmi2Slave):
         self._check_parameters()
         model = self._new_model()
         coupling = self._coupling_inputs()
-        self._publish(model, model.start(*self._inputs()), coupling)
+        inputs = self._inputs()
+        self._publish(model, model.start(*inputs), inputs, coupling)
         self._model = model
 
     # --- FMI -------------------------------------------------------------------------------------
@@ -296,7 +301,7 @@ class TerrainTrack(Fmi2Slave):
             model = self._model
             saved = None if model.cells is None else model.cells.copy()
             try:
-                self._publish(model, model.step(step_size, *inputs), coupling)
+                self._publish(model, model.step(step_size, *inputs), inputs, coupling)
             except Exception:
                 model.cells = saved  # the state as before the step
                 raise

@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .validation import InputRangeError, check_range
+from .validation import InputRangeError, check_range, check_ranges, range_table
 
 
 @dataclass(frozen=True)
@@ -127,16 +127,21 @@ COUPLING_RANGES = {
 
 def check_vehicle(v_left, v_right, W, B, L, b, S0, mass=0.0):
     """Refuse vehicle inputs outside their ranges (S0 must lie within the footprint, |S0| <= L/2)."""
-    for name, value in (("v_left", v_left), ("v_right", v_right), ("W", W), ("B", B), ("L", L),
-                        ("b", b), ("mass", mass)):
-        lo, hi, lo_open, hi_open, unit, _ = VEHICLE_RANGES[name]
+    values = (v_left, v_right, W, B, L, b, mass)
+    if all(type(x) is float for x in values) and type(S0) is float:  # one operating point (an FMU step)
+        check_ranges(_VEHICLE_TABLE, values)
+        if abs(S0) <= L / 2.0:
+            return
+    for (name, lo, hi, lo_open, hi_open, unit), value in zip(_VEHICLE_TABLE, values):
         check_range(name, value, lo, hi, lo_open, hi_open, unit)
     check_range("S0", S0, unit="m")
-    if type(S0) is float and type(L) is float and abs(S0) <= L / 2.0:
-        return
     s, half = np.broadcast_arrays(np.asarray(S0, dtype=float), np.asarray(L, dtype=float) / 2.0)
     bad = np.abs(s) > half
     if np.any(bad):
         h = float(half[bad].flat[0])
         raise InputRangeError(
             f"S0 = {float(s[bad].flat[0])!r} m is outside its valid range [-L/2, L/2] = [{-h:g}, {h:g}] m")
+
+
+#: check_ranges rows of the vehicle inputs of check_vehicle, in its argument order
+_VEHICLE_TABLE = range_table(VEHICLE_RANGES, ("v_left", "v_right", "W", "B", "L", "b", "mass"))

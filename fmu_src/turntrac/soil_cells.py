@@ -53,31 +53,39 @@ def fresh_fields(age, speed, sigma, soil, T):
     return zk, age, speed * age, q
 
 
-def _power_law_integral(d, dd, y, cap=np.inf):
-    """∫ min(y, cap) dd along axis 1, with y interpolated by a power law y ∝ d^k in each interval.
+def _power_law_integral(d, y, cap=math.inf):
+    """∫ min(y, cap) dd along axis 1 of ``d`` and ``y`` (2, M), with y interpolated by a power law y ∝ d^k
+    in each interval.
 
-    ``d`` is the distance behind the leading end (d = 0 first, where y = 0), ``dd`` its differences.
-    The shear law (Eq 2)
-    under steadily moving soil is a sum of powers of d (s = d, t = d/u), so this rule is exact where one
-    power dominates and second-order accurate elsewhere, where the trapezoid rule would be first-order
-    near the leading end of a slow crawler (τ rises from 0 to the cap within a cell or two). An interval
-    in which y crosses the cap is split where its interpolant crosses. Intervals where a power law does
-    not fit (y = 0 at an end) fall back to the trapezoid rule.
+    ``d`` is the distance behind the leading end (d = 0 first, where y = 0). The shear law (Eq 2) under
+    steadily moving soil is a sum of powers of d (s = d, t = d/u), so this rule is exact where one power
+    dominates and second-order accurate elsewhere, where the trapezoid rule would be first-order near
+    the leading end of a slow crawler (τ rises from 0 to the cap within a cell or two) and would ripple
+    as the cap's kink moves through the grid. An interval in which y crosses the cap is split where its
+    interpolant crosses (:func:`_crossing_area`). The first interval (from d = 0, where y = 0) takes the
+    exponent of the next; intervals where a power law does not fit (y = 0 or d = 0 at an end, k <= -0.9)
+    fall back to the trapezoid rule.
     """
-    yc = np.minimum(y, cap)
-    d0, d1, y0, y1 = d[:, :-1], d[:, 1:], yc[:, :-1], yc[:, 1:]
+    yc = np.minimum(y, cap) if cap < math.inf else y
+    y0, y1, d0, d1 = yc[:, :-1], yc[:, 1:], d[:, :-1], d[:, 1:]
+    D = d * yc
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.log(y1 / y0) / np.log(d1 / d0)
-        k[:, 0] = k[:, 1]  # from d = 0, where y = 0: the exponent of the next interval
-        area = (d1 * y1 - d0 * y0) / (k + 1.0)
-        fit = k > -0.9  # False for nan
+        k1 = np.log(y1 / y0)
+        k1 /= np.log(d1 / d0)
+        k1[:, 0] = k1[:, 1]  # from d = 0, where y = 0: the exponent of the next interval
+        k1 += 1.0            # k + 1
+        area = D[:, 1:] - D[:, :-1]
+        area /= k1
+        fit = k1 > 0.1       # k > -0.9; False for nan
         if not fit.all():
-            area = np.where(fit, area, 0.5 * (y0 + y1) * dd)
-    if cap < np.inf:
+            area = np.where(fit, area, 0.5 * (y0 + y1) * (d1 - d0))
+    if cap < math.inf:
         below = y < cap
-        cross = below[:, :-1] != below[:, 1:]
-        if cross.any():  # a few intervals: split each at the crossing
-            for c, j in zip(*np.nonzero(cross)):
+        crossing = np.flatnonzero(below[:, 1:] != below[:, :-1])
+        if crossing.size:  # a few intervals: split each at the crossing
+            m = d.shape[1] - 1
+            for i in crossing.tolist():
+                c, j = divmod(i, m)
                 area[c, j] = _crossing_area(d, y, c, j, cap)
     return area.sum(axis=1)
 
@@ -85,11 +93,12 @@ def _power_law_integral(d, dd, y, cap=np.inf):
 def _crossing_area(d, y, c, j, cap):
     """∫ min(P, cap) over interval j of crawler c, where the interpolant P crosses the cap: the power law
     through the interval's uncapped ends (the next interval's exponent for the first), else a line."""
-    d0, d1, y0, y1 = d[c, j], d[c, j + 1], y[c, j], y[c, j + 1]
     i = max(j, 1)
+    (d0, d1), (y0, y1) = d[c, j:j + 2].tolist(), y[c, j:j + 2].tolist()
+    (di, di1), (yi, yi1) = d[c, i:i + 2].tolist(), y[c, i:i + 2].tolist()
     k = math.nan
-    if y[c, i] > 0 and y[c, i + 1] > 0 and d[c, i] > 0:
-        k = math.log(y[c, i + 1] / y[c, i]) / math.log(d[c, i + 1] / d[c, i])
+    if yi > 0 and yi1 > 0 and di > 0:
+        k = math.log(yi1 / yi) / math.log(di1 / di)
     if math.isfinite(k) and k > -0.9:
         dc = min(max(d1 * (cap / y1) ** (1.0 / k), d0), d1)
 
@@ -117,6 +126,7 @@ class SoilCells:
         self.f = np.zeros((4, 2, n + 2))  # [ZK, AGE, SHEAR, Q] x crawler x (leading end, cells, trailing end)
         self.psi = np.zeros(2)            # distance of cell 0 behind the leading end [m]
         self.lead = np.ones(2)            # +1: leading end at ξ = 0 (moving forward), -1: at ξ = L
+        self._grid = None                 # (L, jΔξ, a buffer of distances) for _distances
 
     @property
     def dxi(self):
@@ -124,10 +134,16 @@ class SoilCells:
 
     def distances(self):
         """Distances behind the leading end (2, N+2): 0, the cells, L."""
-        d = np.empty((2, self.n + 2))
-        d[:, 0] = 0.0
-        d[:, 1:-1] = self.psi[:, None] + np.arange(self.n) * self.dxi
-        d[:, -1] = self.L
+        return self._distances().copy()
+
+    def _distances(self):
+        """:meth:`distances` in a buffer of the instance (overwritten by the next call)."""
+        if self._grid is None or self._grid[0] != self.L:
+            d = np.zeros((2, self.n + 2))
+            d[:, -1] = self.L
+            self._grid = (self.L, np.arange(self.n) * self.dxi, d)
+        _, grid, d = self._grid
+        np.add(self.psi[:, None], grid, out=d[:, 1:-1])
         return d
 
     def positions(self):
@@ -172,72 +188,83 @@ class SoilCells:
         T = kelvin_time(soil, reading)
         zk_eq = sigma / soil.E2_tilde
         decay = math.exp(-dt / T)
-        f = self.f[:, :, :-1]  # leading end and cells
-        zk = f[ZK]
+        f = self.f
+        zk = f[ZK]  # whole rows (contiguous); the trailing-end column is refilled before it is read
         if reading.sinkage == "time_integral":
             f[Q] += (sigma / soil.E1_tilde + zk_eq) * dt + (zk - zk_eq) * (-T * math.expm1(-dt / T))
-        f[ZK] = zk_eq + (zk - zk_eq) * decay  # exact Kelvin creep (Eq 1) for a load held over dt
+        zk -= zk_eq  # exact Kelvin creep (Eq 1) for a load held over dt: zk_eq + (zk - zk_eq) e^(-dt/T)
+        zk *= decay
+        zk += zk_eq
         f[AGE] += dt
-        speed = (abs(u[0]), abs(u[1]))
         dxi, n = self.dxi, self.n
+        psi, lead = self.psi, self.lead
         for c in (0, 1):
-            if speed[c] == 0.0:
+            uc = float(u[c])
+            if uc == 0.0:
                 continue  # at rest: the cells creep in place
-            cells = self.f[:, c, 1:-1]
-            direction = 1.0 if u[c] > 0.0 else -1.0
-            if direction != self.lead[c]:  # reversal: the other end leads now
+            speed = abs(uc)
+            cells = f[:, c, 1:-1]
+            direction = 1.0 if uc > 0.0 else -1.0
+            if direction != lead[c]:  # reversal: the other end leads now
                 cells[:] = cells[:, ::-1].copy()
-                self.psi[c] = dxi - self.psi[c]
-                self.lead[c] = direction
-            cells[SHEAR] += speed[c] * dt
-            self.f[:, c, 0] = 0.0  # the soil at the leading end of a moving crawler is fresh
-            moved = self.psi[c] + speed[c] * dt
+                psi[c] = dxi - psi[c]
+                lead[c] = direction
+            cells[SHEAR] += speed * dt
+            f[:, c, 0] = 0.0  # the soil at the leading end of a moving crawler is fresh
+            moved = float(psi[c]) + speed * dt
             k = math.floor(moved / dxi)
-            self.psi[c] = max(moved - k * dxi, 0.0)
+            psi_c = max(moved - k * dxi, 0.0)
+            psi[c] = psi_c
             if k == 0:
                 continue
             n_new = min(k, n)
             if n_new < n:
-                cells[:, n_new:] = cells[:, :n - n_new].copy()
+                cells[:, n_new:] = cells[:, :n - n_new]  # (numpy copies overlapping slices safely)
             if n_new <= 4:  # the usual few entrants: scalar math is cheaper than numpy here
                 for j in range(n_new):
-                    cells[:, j] = fresh_fields((float(self.psi[c]) + j * dxi) / speed[c], speed[c], sigma, soil, T)
+                    cells[:, j] = fresh_fields((psi_c + j * dxi) / speed, speed, sigma, soil, T)
             else:
-                age = (self.psi[c] + np.arange(n_new) * dxi) / speed[c]
-                new = fresh_fields(age, speed[c], sigma, soil, T)
+                new = fresh_fields((psi_c + np.arange(n_new) * dxi) / speed, speed, sigma, soil, T)
                 for field in (ZK, AGE, SHEAR, Q):
                     cells[field, :n_new] = new[field]
 
     # --- outputs ----------------------------------------------------------------------------------
     def outputs(self, u, sigma, b, soil, reading):
-        """Per crawler (arrays of 2): the reading's sinkage Z, the mean sinkage, the rut depth and the
-        magnitude of the motion resistance from the cells (consistent reading; 0 for a crawler at rest).
+        """Per crawler (lists of 2 floats): the reading's sinkage Z, the mean sinkage, the rut depth and
+        the magnitude of the motion resistance from the cells (consistent reading; 0 for a crawler at
+        rest; None in the as-printed reading, whose resistance depends on the vehicle speed only).
         """
-        d = self.distances()
-        self._fill_trailing_end(d)
+        self._fill_trailing_end()
         f = self.f
-        z = sigma / soil.E1_tilde + f[ZK]
-        dd = d[:, 1:] - d[:, :-1]
-        mean = ((z[:, 1:] + z[:, :-1]) * dd).sum(axis=1) * (0.5 / self.L)
-        rut = z[:, -1]
-        Z = mean if reading.sinkage == "mean" else f[Q, :, -1].copy()
+        z = f[ZK] + sigma / soil.E1_tilde
+        # mean sinkage, trapezoid rule: intervals ψ, Δξ (N-1 times), Δξ - ψ
+        n, dxi, L = self.n, self.dxi, self.L
+        inner = z[:, 1:-1].sum(axis=1).tolist()
+        mean, rut = [], []
+        for c, psi in enumerate(self.psi.tolist()):
+            z0, z1, zn, zt = z.item(c, 0), z.item(c, 1), z.item(c, n), z.item(c, n + 1)
+            mean.append((0.5 * psi * (z0 + z1) + dxi * (inner[c] - 0.5 * (z1 + zn))
+                         + 0.5 * (dxi - psi) * (zn + zt)) / L)
+            rut.append(zt)
+        Z = mean if reading.sinkage == "mean" else f[Q, :, -1].tolist()
+        R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
         if reading.resistance_speed == "crawler":
             s, t = f[SHEAR], f[AGE]
             ta = t ** -soil.M1
-            tau = soil.E1 * s + soil.E2 * ta * s * s + (soil.E3 * t ** -soil.M2 + soil.E4 * ta) * s * z
-            cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else np.inf
-            R = b * _power_law_integral(d, dd, tau, cap)
-            R[0] = R[0] if u[0] != 0.0 else 0.0
-            R[1] = R[1] if u[1] != 0.0 else 0.0
-        else:
-            R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
+            tau = (((soil.E2 * s + soil.E4 * z) * ta + soil.E3 * z * t ** -soil.M2) + soil.E1) * s
+            cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
+            R = [b * x if uc != 0.0 else 0.0
+                 for x, uc in zip(_power_law_integral(self._distances(), tau, cap).tolist(), u)]
         return Z, mean, rut, R
 
-    def _fill_trailing_end(self, d):
-        """Column N+1: linear extrapolation from the last two cells to the trailing end."""
+    def _fill_trailing_end(self):
+        """Column N+1: linear extrapolation from the last two cells to the trailing end, Δξ - ψ beyond
+        the last (age and shear kept >= 0)."""
         f = self.f
-        w = (self.L - d[:, -2]) / self.dxi
-        f[:, :, -1] = f[:, :, -2] + (f[:, :, -2] - f[:, :, -3]) * w
+        w = 1.0 - self.psi / self.dxi
+        last = f[:, :, -2]
+        np.multiply(last - f[:, :, -3], w, out=f[:, :, -1])
+        f[:, :, -1] += last
         np.maximum(f[AGE:SHEAR + 1, :, -1], 0.0, out=f[AGE:SHEAR + 1, :, -1])
 
     # --- changes of the contact length, and FMU state -------------------------------------------
@@ -248,7 +275,7 @@ class SoilCells:
         if L == self.L:
             return
         d = self.distances()
-        self._fill_trailing_end(d)
+        self._fill_trailing_end()
         rel_old, rel_new = d / self.L, np.arange(self.n) / self.n
         for c in (0, 1):
             for k in range(4):
@@ -265,6 +292,7 @@ class SoilCells:
         other = SoilCells.__new__(SoilCells)
         other.n, other.L = self.n, self.L
         other.f, other.psi, other.lead = self.f.copy(), self.psi.copy(), self.lead.copy()
+        other._grid = None
         return other
 
     @classmethod

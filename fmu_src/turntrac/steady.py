@@ -22,9 +22,11 @@ from .validation import InputRangeError
 from .xp import namespace
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class SteadyTurn:
-    """Result of :func:`steady_turn`; every field an ndarray of the broadcast shape of the inputs."""
+    """Result of :func:`steady_turn`; every field an ndarray of the broadcast shape of the inputs (floats
+    for one operating point). A plain record: the FMU makes one per step, and a frozen dataclass's
+    constructor costs several times more."""
 
     v: np.ndarray            # [m/s] speed of the shape centre, (v_left + v_right)/2
     omega: np.ndarray        # [rad/s] yaw rate, positive counter-clockwise (left turn)
@@ -54,7 +56,10 @@ class SteadyTurn:
     feasible: np.ndarray           # bool: both checks hold
 
     def _pick(self, left, right, inner):
-        return namespace(left, right).where(self.left_inner == inner, left, right)
+        li = self.left_inner
+        if type(li) is bool:  # one operating point
+            return left if li == inner else right
+        return namespace(left, right).where(li == inner, left, right)
 
     # paper notation: inner / outer by the turn direction
     @property

@@ -35,3 +35,21 @@ def check_range(name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=F
         u = f" {unit}" if unit else ""
         raise InputRangeError(f"{name} = {bad!r}{u} is outside its valid range {rng}{u}")
     return value
+
+
+def range_table(ranges, names=None):
+    """Rows (name, lo, hi, lo_open, hi_open, unit) for :func:`check_ranges` from a dict of
+    name -> (lo, hi, lo_open, hi_open, unit, ...) such as ``parameters.VEHICLE_RANGES``."""
+    return tuple((n, *ranges[n][:5]) for n in (ranges if names is None else names))
+
+
+def check_ranges(table, values):
+    """:func:`check_range` of each float of ``values`` against its row of ``table`` (from
+    :func:`range_table`), in one pass: the comparisons are made inline and only a value that fails
+    them goes through :func:`check_range`, which raises with the message (NaN fails every comparison;
+    an infinite bound is open, so ±inf fails too)."""
+    for (name, lo, hi, lo_open, hi_open, unit), x in zip(table, values):
+        if not ((x > lo if lo_open or lo == -math.inf else x >= lo) and
+                (x < hi if hi_open or hi == math.inf else x <= hi)):
+            check_range(name, float(x), lo, hi, lo_open, hi_open, unit)
+    return values
