@@ -11,6 +11,7 @@ valid range; the state and the outputs stay as they were. See docs/robustness.md
 """
 
 import math
+from operator import attrgetter
 
 import pythonfmu
 from pythonfmu import Fmi2Slave
@@ -29,7 +30,8 @@ with private_package("turntrac"):
     from turntrac.coupling import IDEAL, JANOSI
     from turntrac.parameters import COUPLING_RANGES
     from turntrac.validation import check_range, check_ranges, range_table
-    from turntrac.fmi_description import VariableSpec, complete_model_description, register_variables
+    from turntrac.fmi_description import (FastRealAccess, VariableSpec, complete_model_description,
+                                          register_variables)
     from turntrac.kinematics import R_STRAIGHT
     from turntrac.soil_cells import N_CELLS
     from turntrac.terrain import TerrainModel
@@ -158,6 +160,8 @@ _REAL_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Real")
 _BOOLEAN_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Boolean")
 _ALL_REAL_OUTPUTS = _REAL_OUTPUTS + _COUPLING_OUTPUTS  # in the order _publish computes them
 _COUPLING_TABLE = range_table(VEHICLE_RANGES, _COUPLING_INPUTS)
+_GET_INPUTS, _GET_COUPLING_INPUTS = attrgetter(*_INPUTS), attrgetter(*_COUPLING_INPUTS)
+_GET_REAL_OUTPUTS, _GET_BOOLEAN_OUTPUTS = attrgetter(*_REAL_OUTPUTS), attrgetter(*_BOOLEAN_OUTPUTS)
 _N_CELLS_RANGE = next((s.min, s.max) for s in VARIABLES if s.name == "n_cells")
 
 
@@ -165,7 +169,7 @@ class _NotFinite(ValueError):
     """A step of valid inputs gave a non-finite output: the step is refused, the state kept."""
 
 
-class TerrainTrack(Fmi2Slave):
+class TerrainTrack(FastRealAccess, Fmi2Slave):
     """Turning traction of a twin-crawler vehicle on rheological deep-sea sediment (Xu, Rao, Ma)."""
 
     author = "Deep-sea crawler co-simulation team"
@@ -198,11 +202,11 @@ class TerrainTrack(Fmi2Slave):
                             eps_speed=float(self.eps_speed), soil_model=int(self.soil_model))
 
     def _inputs(self):
-        return tuple(float(getattr(self, n)) for n in _INPUTS)
+        return tuple(map(float, _GET_INPUTS(self)))
 
     def _coupling_inputs(self):
         """The coupling inputs (belt speeds, w, yaw rate), each checked against its range."""
-        return check_ranges(_COUPLING_TABLE, [float(getattr(self, n)) for n in _COUPLING_INPUTS])
+        return check_ranges(_COUPLING_TABLE, tuple(map(float, _GET_COUPLING_INPUTS(self))))
 
     def _publish(self, model, result, inputs, coupling):
         """Write the steady/soil outputs and the coupling forces at the coupling inputs ``coupling``
@@ -213,8 +217,8 @@ class TerrainTrack(Fmi2Slave):
         W, B, L, b = inputs[2:6]
         per, (Fx, Fy, Mz), _ = model.ground_forces(result, *coupling, W, B, L, b)
         (T_l, r_l, f_l, m_l, dT_l), (T_r, r_r, f_r, m_r, dT_r) = per
-        values = [getattr(result, n) for n in _REAL_OUTPUTS]
-        values += [T_l, T_r, r_l, r_r, f_l, f_r, m_l + m_r, Fx, Fy, Mz, result.v, coupling[2], coupling[3], dT_l, dT_r]
+        values = _GET_REAL_OUTPUTS(result) + (T_l, T_r, r_l, r_r, f_l, f_r, m_l + m_r, Fx, Fy, Mz, result.v,
+                                              coupling[2], coupling[3], dT_l, dT_r)
         if not math.isfinite(sum(values)):  # (no sum of these outputs comes near overflow)
             name, value = next((n, x) for n, x in zip(_ALL_REAL_OUTPUTS, values)
                                if not math.isfinite(x))
@@ -224,8 +228,7 @@ class TerrainTrack(Fmi2Slave):
                              + "; the step is refused and the state kept")
         d = self.__dict__
         d.update(zip(_ALL_REAL_OUTPUTS, map(float, values)))
-        for n in _BOOLEAN_OUTPUTS:
-            d[n] = bool(getattr(result, n))
+        d.update(zip(_BOOLEAN_OUTPUTS, map(bool, _GET_BOOLEAN_OUTPUTS(result))))
 
     def _refused(self, err, suffix=""):
         """A refused value: its message (variable, value, valid range) logged with status fmi2Error."""

@@ -81,12 +81,9 @@ def _power_law_integral(d, y, cap=math.inf):
             area = np.where(fit, area, 0.5 * (y0 + y1) * (d1 - d0))
     if cap < math.inf:
         below = y < cap
-        crossing = np.flatnonzero(below[:, 1:] != below[:, :-1])
-        if crossing.size:  # a few intervals: split each at the crossing
-            m = d.shape[1] - 1
-            for i in crossing.tolist():
-                c, j = divmod(i, m)
-                area[c, j] = _crossing_area(d, y, c, j, cap)
+        rows, cols = np.nonzero(below[:, 1:] != below[:, :-1])
+        for c, j in zip(rows.tolist(), cols.tolist()):  # a few intervals: split each at the crossing
+            area[c, j] = _crossing_area(d, y, c, j, cap)
     return area.sum(axis=1)
 
 
@@ -259,13 +256,14 @@ class SoilCells:
 
     def _fill_trailing_end(self):
         """Column N+1: linear extrapolation from the last two cells to the trailing end, Δξ - ψ beyond
-        the last (age and shear kept >= 0)."""
+        the last (age and shear kept >= 0). Sixteen numbers: plain Python is cheaper than numpy here."""
         f = self.f
-        w = 1.0 - self.psi / self.dxi
-        last = f[:, :, -2]
-        np.multiply(last - f[:, :, -3], w, out=f[:, :, -1])
-        f[:, :, -1] += last
-        np.maximum(f[AGE:SHEAR + 1, :, -1], 0.0, out=f[AGE:SHEAR + 1, :, -1])
+        prev, last = f[:, :, -3].tolist(), f[:, :, -2].tolist()
+        w = [1.0 - p / self.dxi for p in self.psi.tolist()]
+        end = [[b + (b - a) * wc for a, b, wc in zip(pa, pb, w)] for pa, pb in zip(prev, last)]
+        for field in (AGE, SHEAR):
+            end[field] = [max(x, 0.0) for x in end[field]]
+        f[:, :, -1] = end
 
     # --- changes of the contact length, and FMU state -------------------------------------------
     def remap(self, L):

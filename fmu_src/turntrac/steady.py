@@ -59,7 +59,7 @@ class SteadyTurn:
         li = self.left_inner
         if type(li) is bool:  # one operating point
             return left if li == inner else right
-        return namespace(left, right).where(li == inner, left, right)
+        return namespace(left, right, li).where(li == inner, left, right)
 
     # paper notation: inner / outer by the turn direction
     @property
