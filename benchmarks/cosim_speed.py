@@ -31,6 +31,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUME
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
+import ctypes  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
@@ -41,6 +42,7 @@ sys.path.insert(0, str(ROOT))
 
 # (the harness imports numpy: after the thread settings above)
 from harness.coupling import CONNECTIONS, TERRAIN, VEHICLE  # noqa: E402
+from harness import master  # noqa: E402
 from harness.master import Instance  # noqa: E402
 from harness.scenarios import RECORD, Setup, belts_for_turn, turn  # noqa: E402
 
@@ -71,7 +73,39 @@ def full_run(setup, duration):
     return time.perf_counter() - t0, result
 
 
-def bare_loop(setup, n_steps):
+def timed_run(setup, duration):
+    """``full_run`` with a timer around every fmi2DoStep the harness calls (``Instance.c_functions``
+    wrapped for the run). Returns (time per macro step outside the doSteps [s], wall time of the stepping
+    [s]): from the start of the first doStep to the end of the last one, less the time inside the doSteps,
+    over the macro steps in between."""
+    inside, span = [0.0], [None, None]
+    clock = time.perf_counter
+    c_functions = master.Instance.c_functions
+
+    def timed(self):
+        get, set_, do_step = c_functions(self)
+
+        def step(*args):
+            a = clock()
+            status = do_step(*args)
+            b = clock()
+            inside[0] += b - a
+            span[0] = a if span[0] is None else span[0]
+            span[1] = b
+            return status
+        return get, set_, step
+
+    master.Instance.c_functions = timed
+    try:
+        n = round(duration / setup.step)
+        turn(setup, RADIUS, SPEED, (n + 1) * setup.step, progress=False)
+    finally:
+        master.Instance.c_functions = c_functions
+    stepping = span[1] - span[0]  # n macro steps and the two doSteps of the last one
+    return (stepping - inside[0]) / n, stepping
+
+
+def bare_loop(setup, n_steps, raw=False):
     """Bare fmpy calls doing the harness's work for n_steps macro steps. Returns a dict of timings [s]
     and the final VehicleDynamics outputs (for a sanity check against the full run)."""
     terrain_start, vehicle_start, (bl, br) = start_values(setup, RADIUS, SPEED)
@@ -94,45 +128,88 @@ def bare_loop(setup, n_steps):
         tt.fmu.setReal(tt_in, vd.fmu.getReal(vd_out))
 
         h, commands = setup.step, [bl, br]
-        tt_fmu, vd_fmu, clock = tt.fmu, vd.fmu, time.perf_counter
+        clock = time.perf_counter
         t_tt = t_vd = 0.0
-        t0 = clock()
-        for k in range(n_steps):
-            t = k * h
-            tt_fmu.setReal(belts, commands)
-            a = clock()
-            tt_fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            b = clock()
-            vd_fmu.setReal(vd_in, tt_fmu.getReal(tt_out))
-            c = clock()
-            vd_fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            d = clock()
-            tt_fmu.setReal(tt_in, vd_fmu.getReal(vd_out))
-            t_tt += b - a
-            t_vd += d - c
-        loop = clock() - t0
+        if raw:  # the same calls on the C functions, arrays prepared once (as harness.master does)
+            keep = []
 
-        # the harness's recording per step: one single-value getReal per recorded variable
-        rec = [(tt if i == TERRAIN else vd, (tt if i == TERRAIN else vd).vr(v)) for i, v in RECORD]
-        n_rec, record = min(n_steps, 1000), float("inf")
+            def array(c_type, values):
+                a = (c_type * len(values))(*values)
+                keep.append(a)
+                return ctypes.addressof(a)
+
+            (tt_get, tt_set, tt_step), (vd_get, vd_set, vd_step) = tt.c_functions(), vd.c_functions()
+            tt_c, vd_c = tt.fmu.component, vd.fmu.component
+            a_belts, a_tt_out, a_vd_in = array(ctypes.c_uint, belts), array(ctypes.c_uint, tt_out), array(ctypes.c_uint, vd_in)
+            a_vd_out, a_tt_in = array(ctypes.c_uint, vd_out), array(ctypes.c_uint, tt_in)
+            n_belts, n_tt, n_vd = len(belts), len(tt_out), len(vd_out)
+            commands_buf = (ctypes.c_double * n_belts)()
+            a_cmd, a_tt_val, a_vd_val = (ctypes.addressof(commands_buf), array(ctypes.c_double, [0.0] * n_tt),
+                                         array(ctypes.c_double, [0.0] * n_vd))
+            t0 = clock()
+            for k in range(n_steps):
+                t = k * h
+                commands_buf[:] = commands
+                if tt_set(tt_c, a_belts, n_belts, a_cmd) > 1:
+                    raise RuntimeError("setReal failed")
+                a = clock()
+                status = tt_step(tt_c, t, h, 1)
+                b = clock()
+                if status > 1 or tt_get(tt_c, a_tt_out, n_tt, a_tt_val) > 1 or vd_set(vd_c, a_vd_in, n_tt, a_tt_val) > 1:
+                    raise RuntimeError("TerrainTrack step or exchange failed")
+                c = clock()
+                status = vd_step(vd_c, t, h, 1)
+                d = clock()
+                if status > 1 or vd_get(vd_c, a_vd_out, n_vd, a_vd_val) > 1 or tt_set(tt_c, a_tt_in, n_vd, a_vd_val) > 1:
+                    raise RuntimeError("VehicleDynamics step or exchange failed")
+                t_tt += b - a
+                t_vd += d - c
+            loop = clock() - t0
+        else:
+            tt_fmu, vd_fmu = tt.fmu, vd.fmu
+            t0 = clock()
+            for k in range(n_steps):
+                t = k * h
+                tt_fmu.setReal(belts, commands)
+                a = clock()
+                tt_fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                b = clock()
+                vd_fmu.setReal(vd_in, tt_fmu.getReal(tt_out))
+                c = clock()
+                vd_fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                d = clock()
+                tt_fmu.setReal(tt_in, vd_fmu.getReal(vd_out))
+                t_tt += b - a
+                t_vd += d - c
+            loop = clock() - t0
+
+        # the harness's recording per step: one getReal per FMU of its recorded variables, on the C function
+        # into a prepared buffer (as harness.master does), and through FMU2Slave.getReal
+        grouped = [(inst, [inst.vr(v) for i, v in RECORD if i == inst.name]) for inst in (tt, vd)]
+        keep = []
+        prepared = []
+        for inst, refs in grouped:
+            vrs, buf = (ctypes.c_uint * len(refs))(*refs), (ctypes.c_double * len(refs))()
+            keep += [vrs, buf]
+            prepared.append((inst.c_functions()[0], inst.fmu.component, ctypes.addressof(vrs), len(refs),
+                             ctypes.addressof(buf)))
+        n_rec, record, hl_record = min(n_steps, 1000), float("inf"), float("inf")
         for _ in range(3):  # best of three blocks (the machine may be shared)
             t0 = clock()
             for _ in range(n_rec):
-                [inst.get_real([r])[0] for inst, r in rec]
+                for get, component, vrs, n, address in prepared:
+                    if get(component, vrs, n, address) > 1:
+                        raise RuntimeError("getReal failed")
             record = min(record, (clock() - t0) / n_rec)
-        # the same values with one getReal per FMU
-        grouped = [(inst, [r for i, r in rec if i is inst]) for inst in (tt, vd)]
-        grouped_record = float("inf")
-        for _ in range(3):
             t0 = clock()
             for _ in range(n_rec):
                 [x for inst, refs in grouped for x in inst.fmu.getReal(refs)]
-            grouped_record = min(grouped_record, (clock() - t0) / n_rec)
-        final = dict(zip(("v_left", "v_right", "w", "omega"), vd_fmu.getReal(vd_out)))
+            hl_record = min(hl_record, (clock() - t0) / n_rec)
+        final = dict(zip(("v_left", "v_right", "w", "omega"), vd.fmu.getReal(vd_out)))
     finally:
         tt.close()
         vd.close()
-    return dict(loop=loop, tt=t_tt, vd=t_vd, record=record, grouped_record=grouped_record), final
+    return dict(loop=loop, tt=t_tt, vd=t_vd, record=record, hl_record=hl_record), final
 
 
 def main(argv=None):
@@ -171,32 +248,44 @@ def main(argv=None):
     drift = max(abs(final[n] - result[n][k]) for n in ("v_left", "v_right", "w", "omega"))
     print(f"bare fmpy loop, {n_bare} macro steps on fresh FMUs: {bare['loop']:.2f} s "
           f"(matches the full run at step {k} within {drift:.1e})")
-    # the same comparison on equal footing: harness and bare loop over n_bare steps, alternately, best of
-    # ROUNDS rounds (a shared machine slows either one at random)
-    best_h, best_b = float("inf"), per_bare
+    # the same comparison on equal footing: harness and bare loops over n_bare steps, alternately, best of
+    # ROUNDS rounds (a shared machine slows either one at random); the costs outside the doSteps are less
+    # noisy than the totals, of which the doSteps are most
+    best = dict(a=float("inf"), a_out=float("inf"), b=per_bare, c=float("inf"))
+    raw = None
     for _ in range(ROUNDS):
         w_short, _ = full_run(setup, n_bare * args.step)
-        best_h = min(best_h, (w_short - fixed) / n_bare)
+        best["a"] = min(best["a"], (w_short - fixed) / n_bare)
+        best["a_out"] = min(best["a_out"], timed_run(setup, n_bare * args.step)[0])
         b_short, _ = bare_loop(setup, n_bare)
-        if b_short["loop"] / n_bare < best_b:
-            best_b, bare = b_short["loop"] / n_bare, b_short
+        if b_short["loop"] / n_bare < best["b"]:
+            best["b"], bare = b_short["loop"] / n_bare, b_short
+        c_short, _ = bare_loop(setup, n_bare, raw=True)
+        if c_short["loop"] / n_bare < best["c"]:
+            best["c"], raw = c_short["loop"] / n_bare, c_short
     us = 1e6
     print("cost per macro step [µs]:")
     print(f"  (a) full run (harness)            {per_full * us:8.1f}   (incl. loading: {wall / steps * us:.1f})")
     print(f"  (b) bare fmpy calls               {per_bare * us:8.1f}")
     print(f"  harness overhead (a) - (b)        {(per_full - per_bare) * us:8.1f}   "
           f"({100 * (per_full - per_bare) / per_full:.0f} % of (a))")
-    per_full, per_bare = best_h, best_b
-    print(f"best of {ROUNDS} alternating rounds of {n_bare} steps each:")
-    print(f"  (a) harness                       {per_full * us:8.1f}")
-    print(f"  (b) bare fmpy calls               {per_bare * us:8.1f}")
+
+    def outside(r):
+        return (r["loop"] - r["tt"] - r["vd"]) / n_bare
+
+    per_full, per_bare = best["a"], best["b"]
+    print(f"best of {ROUNDS} alternating rounds of {n_bare} steps each:    total   outside the doSteps")
+    print(f"  (a) harness                       {per_full * us:8.1f}   {best['a_out'] * us:8.1f}")
+    print(f"  (b) bare fmpy calls (FMU2Slave)   {per_bare * us:8.1f}   {outside(bare) * us:8.1f}")
     print(f"      of which TerrainTrack doStep  {bare['tt'] / n_bare * us:8.1f}")
     print(f"      of which VehicleDyn. doStep   {bare['vd'] / n_bare * us:8.1f}")
-    print(f"      of which get/setReal + loop   {(bare['loop'] - bare['tt'] - bare['vd']) / n_bare * us:8.1f}")
+    print(f"  (c) bare C calls (prepared arrays){best['c'] * us:8.1f}   {outside(raw) * us:8.1f}")
     print(f"  harness overhead (a) - (b)        {(per_full - per_bare) * us:8.1f}   "
-          f"({100 * (per_full - per_bare) / per_full:.0f} % of (a))")
-    print(f"      of which recording, {len(RECORD)} single-value getReal calls  {bare['record'] * us:6.1f} "
-          f"(one getReal per FMU instead: {bare['grouped_record'] * us:.1f})")
+          f"{(best['a_out'] - outside(bare)) * us:8.1f}")
+    print(f"  harness overhead (a) - (c)        {(per_full - best['c']) * us:8.1f}   "
+          f"{(best['a_out'] - outside(raw)) * us:8.1f}")
+    print(f"      of which recording, {len(RECORD)} values, one getReal per FMU: {raw['record'] * us:.1f} "
+          f"(through FMU2Slave.getReal: {raw['hl_record'] * us:.1f})")
     print(f"  bare-loop ceiling on the real-time factor: {args.step / per_bare:.1f}; "
           f"doSteps alone: {args.step * n_bare / (bare['tt'] + bare['vd']):.1f}")
     print(f"target: real-time factor >= {TARGET:g}: {'met' if rtf >= TARGET else 'NOT met'}")

@@ -19,7 +19,7 @@ import atexit
 import csv
 import shutil
 import uuid
-from ctypes import byref
+from ctypes import CFUNCTYPE, addressof, byref, c_double, c_int, c_size_t, c_uint, c_void_p, sizeof
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +76,15 @@ class _PlainProgress:
         print(f"\r{self.desc}: 100 %", file=sys.stderr)
 
 
+#: fmi2GetReal / fmi2SetReal (component, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) and
+#: fmi2DoStep (component, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint),
+#: all pointers passed as addresses.
+_GET_SET_REAL = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
+_DO_STEP = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
+_WARNING = 1  # fmi2Warning: a status above it stops the run
+_STATUS = {1: "warning", 2: "discard", 3: "error", 4: "fatal"}
+_DOUBLE = sizeof(c_double)
+
 #: instance name -> list of (status, message). fmpy's logger proxy keeps one Python logger per process,
 #: so every instance uses the same callback, which files each message under the instance that sent it.
 _MESSAGES = {}
@@ -124,6 +133,14 @@ class Instance:
     def instantiate(self):
         self.fmu.instantiate(callbacks=self._callbacks(), loggingOn=True)
         self._alive = True
+
+    def c_functions(self):
+        """(fmi2GetReal, fmi2SetReal, fmi2DoStep) of this instance's library, as ctypes functions that take
+        the component and every array as an address (int) and return the fmi2Status: the master's per-step
+        calls, on buffers prepared once (no conversion of Python lists per call)."""
+        dll = self.fmu.dll
+        return (_GET_SET_REAL(("fmi2GetReal", dll)), _GET_SET_REAL(("fmi2SetReal", dll)),
+                _DO_STEP(("fmi2DoStep", dll)))
 
     def vr(self, name):
         try:
@@ -245,57 +262,76 @@ class CoSimulation:
             if problems:
                 raise CoSimulationError("connections do not fit the model descriptions:\n  " + "\n  ".join(problems))
             order = list(instances)
-            plan = {name: self._plan(instances, name) for name in order}
-            # recording: one getReal per instance, columns scattered into place
-            rec_groups = {}
-            for col, (i, v) in enumerate(self.record, start=1):
-                refs, cols = rec_groups.setdefault(i, ([], []))
-                refs.append(instances[i].vr(v))
-                cols.append(col)
-            rec = [(instances[i], refs, cols) for i, (refs, cols) in rec_groups.items()]
-            data = np.empty((n_steps + 1, 1 + len(self.record)))
-
             # initialisation: parameters and input starts, then the connected outputs at t0
             for inst in instances.values():
                 inst.instantiate()
                 self._call(inst, "setupExperiment", startTime=start_time)
                 if inst.name in self.parameters:
-                    inst.set(self.parameters[inst.name])
+                    self._set(inst, self.parameters[inst.name])
                 self._call(inst, "enterInitializationMode")
+            # the per-step calls' plans, on the instantiated FMUs (components)
+            funcs = {name: instances[name].c_functions() for name in order}
+            keep = []  # the ctypes / numpy buffers whose addresses the plans hold
+            plan = {name: self._plan(instances, funcs, name, keep) for name in order}
+            # recording: one getReal per instance per step, straight into its rows of a block (n_steps + 1,
+            # number of its recorded variables); the blocks' columns are put in place at the end
+            rec_groups = {}
+            for col, (i, v) in enumerate(self.record, start=1):
+                refs, cols = rec_groups.setdefault(i, ([], []))
+                refs.append(instances[i].vr(v))
+                cols.append(col)
+            blocks = [(np.empty((n_steps + 1, len(refs))), cols) for refs, cols in rec_groups.values()]
+            rec = tuple((instances[i], funcs[i][0], instances[i].fmu.component, _vr_array(refs, keep), len(refs),
+                         block.ctypes.data, block.strides[0])
+                        for (i, (refs, _)), (block, _) in zip(rec_groups.items(), blocks))
+            drive = None if driver is None else self._driver(instances, funcs, keep)
+
             seidel = self.algorithm == "gauss-seidel"
             for name in order:  # exit in stepping order; outputs of each feed the next (Gauss-Seidel)
                 self._call(instances[name], "exitInitializationMode")
                 if seidel:
-                    self._exchange(plan[name])
+                    self._exchange(plan[name], None)
             if not seidel:
                 for name in order:
-                    self._exchange(plan[name])
+                    self._exchange(plan[name], None)
             if driver is not None:
-                self._drive(instances, driver(start_time))
-            data[0, 0] = start_time
-            self._record(rec, data[0])
+                drive(driver(start_time), start_time)
+            self._record(rec, 0, start_time)
 
+            # per macro step: (instance, fmi2DoStep, component, exchanges right after its step), and the
+            # exchanges after all steps
+            exchange = [plan[name] for name in order if plan[name] is not None]
+            stepping = tuple((instances[name], funcs[name][2], instances[name].fmu.component,
+                              (plan[name],) if seidel and plan[name] is not None else ()) for name in order)
+            after_all = () if seidel else tuple(exchange)
+            h, transfer, failure = self.step, self._exchange, _failure
             for k in _progress(range(n_steps), n_steps, progress, "co-simulation"):
-                t = start_time + k * self.step
+                t = start_time + k * h
                 if driver is not None:  # set inputs: the commands at t
-                    self._drive(instances, driver(t))
-                for name in order:      # step (and exchange, Gauss-Seidel)
-                    self._call(instances[name], "doStep", currentCommunicationPoint=t,
-                               communicationStepSize=self.step)
-                    if seidel:
-                        self._exchange(plan[name])
-                if not seidel:          # exchange after all steps (Jacobi)
-                    for name in order:
-                        self._exchange(plan[name])
-                data[k + 1, 0] = start_time + (k + 1) * self.step  # record
-                self._record(rec, data[k + 1])
+                    drive(driver(t), t)
+                for inst, do_step, component, after in stepping:  # step (and exchange, Gauss-Seidel)
+                    status = do_step(component, t, h, 1)
+                    if status > _WARNING:
+                        raise failure(inst, "doStep", status, t)
+                    for entry in after:
+                        transfer(entry, t)
+                for entry in after_all:  # exchange after all steps (Jacobi)
+                    transfer(entry, t)
+                row = k + 1  # record
+                t_row = start_time + row * h
+                for inst, get, component, vrs, n, base, stride in rec:
+                    status = get(component, vrs, n, base + row * stride)
+                    if status > _WARNING:
+                        raise failure(inst, "getReal", status, t_row)
         finally:
             for inst in instances.values():
                 inst.close()
         names = ["time"] + [f"{i}.{v}" for i, v in self.record]
         out = np.empty(n_steps + 1, dtype=[(n, "f8") for n in names])
-        for j, n in enumerate(names):
-            out[n] = data[:, j]
+        out["time"] = start_time + np.arange(n_steps + 1) * self.step  # t = t0 + k h, as in the loop
+        for block, cols in blocks:
+            for j, col in enumerate(cols):
+                out[names[col]] = block[:, j]
         return out
 
     @staticmethod
@@ -305,43 +341,144 @@ class CoSimulation:
         try:
             getattr(inst.fmu, function)(**kwargs)
         except FMICallException as err:
-            label = {1: "warning", 2: "discard", 3: "error", 4: "fatal"}.get(err.status, str(err.status))
-            t = kwargs.get("currentCommunicationPoint")
-            when = f" at t = {t:g} s" if t is not None else ""
-            raise CoSimulationError(f"{inst.name}: {function}{when} returned {label}: {inst.last_message()}") from None
+            raise _failure(inst, function, err.status, kwargs.get("currentCommunicationPoint")) from None
 
-    def _plan(self, instances, name):
-        """What to copy after stepping ``name``: its connected outputs (one getReal) to each target."""
+    @staticmethod
+    def _set(inst, values, t=None):
+        """``inst.set(values)``, a failed call reported as :class:`CoSimulationError`."""
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            inst.set(values)
+        except FMICallException as err:
+            function = err.function[4].lower() + err.function[5:]  # fmi2SetReal -> setReal
+            raise _failure(inst, function, err.status, t) from None
+
+    def _plan(self, instances, funcs, name, keep):
+        """What to copy after stepping ``name``: its connected outputs (one getReal into a buffer) to each
+        target (one setReal per target, from that buffer or from a gathered copy). None: no outputs."""
         conns = [c for c in self.connections if c.source == name]
+        if not conns:
+            return None
+        source = instances[name]
+        values = np.empty(len(conns))
+        keep.append(values)
         groups = {}
         for idx, c in enumerate(conns):
             refs, idxs = groups.setdefault(c.target, ([], []))
             refs.append(instances[c.target].vr(c.input))
             idxs.append(idx)
-        return (instances[name], [instances[name].vr(c.output) for c in conns],
-                [(instances[t], refs, idxs) for t, (refs, idxs) in groups.items()])
+        sets = []
+        for target, (refs, idxs) in groups.items():
+            if idxs == list(range(idxs[0], idxs[0] + len(idxs))):  # a run of the source's outputs: no copy
+                address, gather = values.ctypes.data + idxs[0] * _DOUBLE, None
+            else:
+                picked = np.empty(len(idxs))
+                keep.append(picked)
+                address, gather = picked.ctypes.data, (np.array(idxs, dtype=np.intp), picked)
+            sets.append((instances[target], funcs[target][1], instances[target].fmu.component,
+                         _vr_array(refs, keep), len(refs), address, gather))
+        return (source, funcs[name][0], source.fmu.component,
+                _vr_array([source.vr(c.output) for c in conns], keep), len(conns), values, values.ctypes.data,
+                tuple(sets))
 
     @staticmethod
-    def _record(rec, row):
-        for inst, refs, cols in rec:
-            row[cols] = inst.fmu.getReal(refs)
-
-    @staticmethod
-    def _exchange(entry):
-        source, src_refs, groups = entry
-        if not src_refs:
+    def _exchange(entry, t):
+        if entry is None:
             return
-        values = source.fmu.getReal(src_refs)
-        for target, refs, idxs in groups:
-            target.fmu.setReal(refs, [values[i] for i in idxs])
+        source, get, component, vrs, n, values, address, sets = entry
+        status = get(component, vrs, n, address)
+        if status > _WARNING:
+            raise _failure(source, "getReal", status, t)
+        for target, set_real, target_component, target_vrs, target_n, address, gather in sets:
+            if gather is not None:
+                np.take(values, gather[0], out=gather[1])
+            status = set_real(target_component, target_vrs, target_n, address)
+            if status > _WARNING:
+                raise _failure(target, "setReal", status, t)
 
     @staticmethod
-    def _drive(instances, commands):
+    def _record(rec, row, t):
+        for inst, get, component, vrs, n, base, stride in rec:
+            status = get(component, vrs, n, base + row * stride)
+            if status > _WARNING:
+                raise _failure(inst, "getReal", status, t)
+
+    def _driver(self, instances, funcs, keep):
+        """``drive(commands, t)``: sets the driver's commands. For each set of (instance, input) keys a plan
+        is made once: all Real inputs -> one buffer filled per call and one setReal per instance; else the
+        commands go through :meth:`Instance.set` (Integer, Boolean, and the errors of unknown names)."""
+        plans = {}
+
+        def drive(commands, t):
+            if not commands:
+                return
+            key = tuple(commands)
+            plan = plans.get(key, False)
+            if plan is False:
+                if len(plans) >= 256:  # a driver with ever new key sets: keep the cache small
+                    plans.clear()
+                plan = plans[key] = self._driver_plan(instances, funcs, key, keep)
+            if plan is None:
+                self._drive(instances, commands, t)
+                return
+            perm, buffer, groups = plan
+            values = [float(v) for v in commands.values()]
+            buffer[:] = values if perm is None else [values[j] for j in perm]
+            for inst, set_real, component, vrs, n, address in groups:
+                status = set_real(component, vrs, n, address)
+                if status > _WARNING:
+                    raise _failure(inst, "setReal", status, t)
+
+        return drive
+
+    @staticmethod
+    def _driver_plan(instances, funcs, key, keep):
+        """(permutation or None, buffer, ((instance, fmi2SetReal, component, refs, n, address), ...)) for
+        the command keys ``key``, grouped by instance in order of first appearance; None if any key is not
+        a Real variable of an instance."""
+        by_inst = {}
+        try:
+            for j, (inst_name, var) in enumerate(key):
+                inst = instances.get(inst_name)
+                if inst is None or var not in inst.vars or inst.vars[var].type != "Real":
+                    return None
+                by_inst.setdefault(inst_name, []).append(j)
+        except (TypeError, ValueError):  # not (instance, variable) pairs: reported by the general path
+            return None
+        perm = [j for js in by_inst.values() for j in js]
+        buffer = (c_double * len(key))()
+        keep.append(buffer)
+        groups, offset = [], 0
+        for inst_name, js in by_inst.items():
+            inst = instances[inst_name]
+            groups.append((inst, funcs[inst_name][1], inst.fmu.component,
+                           _vr_array([inst.vr(key[j][1]) for j in js], keep), len(js),
+                           addressof(buffer) + offset * _DOUBLE))
+            offset += len(js)
+        return (None if perm == list(range(len(key))) else perm), buffer, tuple(groups)
+
+    @classmethod
+    def _drive(cls, instances, commands, t=None):
         by_inst = {}
         for (inst_name, var), value in commands.items():
             by_inst.setdefault(inst_name, {})[var] = value
         for inst_name, values in by_inst.items():
-            instances[inst_name].set(values)
+            cls._set(instances[inst_name], values, t)
+
+
+def _vr_array(refs, keep):
+    """The address of a new fmi2ValueReference array of ``refs`` (kept alive in ``keep``)."""
+    array = (c_uint * len(refs))(*refs)
+    keep.append(array)
+    return addressof(array)
+
+
+def _failure(inst, function, status, t=None):
+    """The CoSimulationError of a failed FMI call: the instance, the call, its status and the FMU's message."""
+    label = _STATUS.get(status, str(status))
+    when = f" at t = {t:g} s" if t is not None else ""
+    return CoSimulationError(f"{inst.name}: {function}{when} returned {label}: {inst.last_message()}")
 
 
 def write_csv(result, path):
