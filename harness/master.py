@@ -11,8 +11,17 @@ units) before the first step. Each macro step k (time t = t0 + k·h from the int
 3. exchange the connected outputs (after each step, or after all steps);
 4. record.
 
-A Discard or Error status stops the run with the FMU's logged message (:class:`CoSimulationError`).
-Extraction folders are removed whatever happens.
+Instantiation and initialisation go through fmpy's FMU2Slave. The per-step calls go straight to each
+FMU's fmi2SetReal, fmi2DoStep and fmi2GetReal (:meth:`Instance.c_functions`) on value-reference arrays and
+value buffers prepared once per run: an exchange is one getReal of the source's connected outputs into a
+buffer and, per target, one setReal from it; recording is one getReal per instance, straight into that
+instance's row of a preallocated block; the driver's commands are copied into a buffer (one setReal per
+instance, the plan cached per set of keys; commands to Integer or Boolean inputs go through
+:meth:`Instance.set`). The FMUs see the same calls, in the same order, with the same values, as with
+FMU2Slave's getReal/setReal/doStep.
+
+A Discard or Error status of any FMI call stops the run with the instance, the call, the time and the
+FMU's logged message (:class:`CoSimulationError`). Extraction folders are removed whatever happens.
 """
 
 import atexit
@@ -298,31 +307,37 @@ class CoSimulation:
                 drive(driver(start_time), start_time)
             self._record(rec, 0, start_time)
 
-            # per macro step: (instance, fmi2DoStep, component, exchanges right after its step), and the
-            # exchanges after all steps
-            exchange = [plan[name] for name in order if plan[name] is not None]
+            # per macro step: (instance, fmi2DoStep, component, exchanges right after its step); Jacobi: all
+            # exchanges after the last step (the same calls as exchanging after all steps)
+            exchanges = tuple(plan[name] for name in order if plan[name] is not None)
             stepping = tuple((instances[name], funcs[name][2], instances[name].fmu.component,
-                              (plan[name],) if seidel and plan[name] is not None else ()) for name in order)
-            after_all = () if seidel else tuple(exchange)
-            h, transfer, failure = self.step, self._exchange, _failure
+                              ((plan[name],) if plan[name] is not None else ()) if seidel else
+                              (exchanges if j == len(order) - 1 else ()))
+                             for j, name in enumerate(order))
+            h, failure, warning, take = self.step, _failure, _WARNING, np.take
             for k in _progress(range(n_steps), n_steps, progress, "co-simulation"):
                 t = start_time + k * h
                 if driver is not None:  # set inputs: the commands at t
                     drive(driver(t), t)
-                for inst, do_step, component, after in stepping:  # step (and exchange, Gauss-Seidel)
+                for inst, do_step, component, after in stepping:  # step and exchange
                     status = do_step(component, t, h, 1)
-                    if status > _WARNING:
+                    if status > warning:
                         raise failure(inst, "doStep", status, t)
-                    for entry in after:
-                        transfer(entry, t)
-                for entry in after_all:  # exchange after all steps (Jacobi)
-                    transfer(entry, t)
+                    for source, get, src_component, src_vrs, src_n, values, src_address, sets in after:
+                        status = get(src_component, src_vrs, src_n, src_address)
+                        if status > warning:
+                            raise failure(source, "getReal", status, t)
+                        for target, set_real, tgt_component, tgt_vrs, tgt_n, tgt_address, gather in sets:
+                            if gather is not None:
+                                take(values, gather[0], out=gather[1])
+                            status = set_real(tgt_component, tgt_vrs, tgt_n, tgt_address)
+                            if status > warning:
+                                raise failure(target, "setReal", status, t)
                 row = k + 1  # record
-                t_row = start_time + row * h
                 for inst, get, component, vrs, n, base, stride in rec:
                     status = get(component, vrs, n, base + row * stride)
-                    if status > _WARNING:
-                        raise failure(inst, "getReal", status, t_row)
+                    if status > warning:
+                        raise failure(inst, "getReal", status, start_time + row * h)
         finally:
             for inst in instances.values():
                 inst.close()
