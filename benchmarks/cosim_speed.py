@@ -7,17 +7,22 @@
    0.01 s: 60 000 macro steps of two FMUs) with ``harness.scenarios.turn`` (progress off). Prints the
    wall time and the real-time factor (simulated time / wall time). Wall time includes loading and
    instantiating the FMUs; their cost is shown separately (a 1-step run).
-2. Bare fmpy loop in the same process, on freshly instantiated FMUs (``harness.master.Instance``) with
-   the same start values as ``scenarios.run`` and the same initialisation exchange: per macro step
-   setReal of the driver inputs (belt_left, belt_right) on TerrainTrack, doStep TerrainTrack, getReal of
-   its 12 coupling outputs, setReal of them on VehicleDynamics, doStep VehicleDynamics, getReal of its
-   4 outputs, setReal of them on TerrainTrack; ``--bare-steps`` (default 5000) steps. The time inside
-   each doStep is accumulated separately.
-3. Harness overhead per macro step = (full run per step) - (bare loop per step), in µs; and, as a hint
-   of where it goes, the cost of the harness's per-step recording (one single-value getReal per
-   recorded variable, ``len(RECORD)`` of them) measured on the bare instances. Since the machine may be
-   shared, (a) and (b) are also compared over ``--bare-steps`` steps each in 3 alternating rounds (best
-   round of each); the doStep costs are those of the best bare round.
+2. Bare loops in the same process, on freshly instantiated FMUs (``harness.master.Instance``) with the
+   same start values as ``scenarios.run`` and the same initialisation exchange: per macro step setReal of
+   the driver inputs (belt_left, belt_right) on TerrainTrack, doStep TerrainTrack, getReal of its 10
+   coupling outputs, setReal of them on VehicleDynamics, doStep VehicleDynamics, getReal of its 4
+   outputs, setReal of them on TerrainTrack; ``--bare-steps`` (default 5000) steps. (b) through fmpy's
+   FMU2Slave (getReal/setReal/doStep, lists in and out), (c) on the C functions with value-reference
+   arrays and value buffers prepared once (``Instance.c_functions``, as the harness does), statuses
+   checked. Neither records. The time inside each doStep is accumulated separately.
+3. Harness overhead per macro step = (full run per step) - (bare loop per step), in µs, against (b) and
+   (c). Since the machine may be shared, the harness (a) and the bare loops (b), (c) are also compared
+   over ``--bare-steps`` steps each in 3 alternating rounds (best round of each); the doSteps, most of
+   the cost and of its noise, are left out in a second column: "outside the doSteps" of (a) comes from
+   a separate run with a timer around every fmi2DoStep the harness calls (:func:`timed_run`). The doStep
+   costs shown are those of the best round of (b). As a hint of where the harness overhead goes: the
+   cost of its per-step recording (one getReal per FMU of its ``len(RECORD)`` recorded variables, on
+   the C functions into prepared buffers; and through FMU2Slave.getReal) measured on the bare instances.
 
 Target: real-time factor >= 100. Wall clock (time.perf_counter); the machine may be shared.
 The last line is ``real-time factor: X``.
