@@ -498,8 +498,9 @@ def _failure(inst, function, status, t=None):
 
 def write_csv(result, path):
     """Write a structured result array as CSV (header = field names)."""
+    names = result.dtype.names
+    columns = [result[n].astype(float).tolist() for n in names]  # Python floats, written as repr(x)
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(result.dtype.names)
-        for row in result:
-            w.writerow([repr(float(x)) for x in row])
+        w.writerow(names)
+        w.writerows(zip(*columns))
