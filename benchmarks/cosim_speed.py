@@ -121,7 +121,7 @@ def bare_loop(setup, n_steps, raw=False):
             inst.fmu.setupExperiment(startTime=0.0)
             inst.set(values)
             inst.fmu.enterInitializationMode()
-        tt_out = [tt.vr(c.output) for c in CONNECTIONS if c.source == TERRAIN]   # 12
+        tt_out = [tt.vr(c.output) for c in CONNECTIONS if c.source == TERRAIN]   # 10
         vd_in = [vd.vr(c.input) for c in CONNECTIONS if c.source == TERRAIN]
         vd_out = [vd.vr(c.output) for c in CONNECTIONS if c.source == VEHICLE]   # 4
         tt_in = [tt.vr(c.input) for c in CONNECTIONS if c.source == VEHICLE]
