@@ -6,7 +6,9 @@
    r' = 3 m at v = 1 m/s, ideal thrust law) for ``--duration`` (default 600 s) at ``--step`` (default
    0.01 s: 60 000 macro steps of two FMUs) with ``harness.scenarios.turn`` (progress off). Prints the
    wall time and the real-time factor (simulated time / wall time). Wall time includes loading and
-   instantiating the FMUs; their cost is shown separately (a 1-step run).
+   instantiating the FMUs; their cost is shown separately (a 1-step run, best of three after a warm-up
+   one: the first run in the process also imports the FMUs' Python code) and left out of the costs per
+   macro step.
 2. Bare loops in the same process, on freshly instantiated FMUs (``harness.master.Instance``) with the
    same start values as ``scenarios.run`` and the same initialisation exchange: per macro step setReal of
    the driver inputs (belt_left, belt_right) on TerrainTrack, doStep TerrainTrack, getReal of its 10
@@ -236,7 +238,10 @@ def main(argv=None):
     print(f"base-case turn r' = {RADIUS:g} m at v = {SPEED:g} m/s, ideal thrust law; {args.duration:g} s at "
           f"h = {args.step:g} s = {steps} macro steps of TerrainTrack + VehicleDynamics")
 
-    fixed, _ = full_run(setup, args.step)  # a 1-step run: loading, extraction, instantiation, teardown
+    # a 1-step run: loading, extraction, instantiation, teardown; the first one in the process also imports
+    # the FMUs' Python code, so it is a warm-up and the fixed cost is the best of the next three
+    full_run(setup, args.step)
+    fixed = min(full_run(setup, args.step)[0] for _ in range(3))
     wall, result = full_run(setup, steps * args.step)
     rtf = steps * args.step / wall
     per_full = (wall - fixed) / steps
