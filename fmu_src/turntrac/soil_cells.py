@@ -67,18 +67,18 @@ def _power_law_integral(d, y, cap=math.inf):
     fall back to the trapezoid rule.
     """
     yc = np.minimum(y, cap) if cap < math.inf else y
-    y0, y1, d0, d1 = yc[:, :-1], yc[:, 1:], d[:, :-1], d[:, 1:]
     D = d * yc
+    D0, D1, d0, d1 = D[:, :-1], D[:, 1:], d[:, :-1], d[:, 1:]
     with np.errstate(divide="ignore", invalid="ignore"):
-        k1 = np.log(y1 / y0)
-        k1 /= np.log(d1 / d0)
+        # k + 1 = Δlog(d y)/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
+        log_d = np.log(d1 / d0)
+        k1 = np.log(D1 / D0)
+        k1 /= log_d
         k1[:, 0] = k1[:, 1]  # from d = 0, where y = 0: the exponent of the next interval
-        k1 += 1.0            # k + 1
-        area = D[:, 1:] - D[:, :-1]
+        area = D1 - D0
         area /= k1
-        fit = k1 > 0.1       # k > -0.9; False for nan
-        if not fit.all():
-            area = np.where(fit, area, 0.5 * (y0 + y1) * (d1 - d0))
+        if not k1.min() > 0.1:  # somewhere k <= -0.9, or nan
+            area = np.where(k1 > 0.1, area, 0.5 * (yc[:, :-1] + yc[:, 1:]) * (d1 - d0))
     if cap < math.inf:
         below = y < cap
         rows, cols = np.nonzero(below[:, 1:] != below[:, :-1])
@@ -230,8 +230,12 @@ class SoilCells:
         """Per crawler (lists of 2 floats): the reading's sinkage Z, the mean sinkage, the rut depth and
         the magnitude of the motion resistance from the cells (consistent reading; 0 for a crawler at
         rest; None in the as-printed reading, whose resistance depends on the vehicle speed only).
+
+        The fields are extrapolated to the trailing end (:meth:`_fill_trailing_end`); the sinkage is
+        integrated over the contact length by the trapezoid rule, the shear stress by the power-law
+        rule of :func:`_power_law_integral`.
         """
-        self._fill_trailing_end()
+        self._fill_trailing_end(Q + 1 if reading.sinkage == "time_integral" else Q)
         f = self.f
         z = f[ZK] + sigma / soil.E1_tilde
         # mean sinkage, trapezoid rule: intervals ψ, Δξ (N-1 times), Δξ - ψ
@@ -254,16 +258,19 @@ class SoilCells:
                  for x, uc in zip(_power_law_integral(self._distances(), tau, cap).tolist(), u)]
         return Z, mean, rut, R
 
-    def _fill_trailing_end(self):
-        """Column N+1: linear extrapolation from the last two cells to the trailing end, Δξ - ψ beyond
-        the last (age and shear kept >= 0). Sixteen numbers: plain Python is cheaper than numpy here."""
+    def _fill_trailing_end(self, fields=Q + 1):
+        """Column N+1 of the first ``fields`` fields (ZK, AGE, SHEAR[, Q]): linear extrapolation from the
+        last two cells to the trailing end, Δξ - ψ beyond the last (age and shear kept >= 0). Under a
+        crawler moving steadily age and shear are linear in the distance, so this is exact for them.
+        (A dozen numbers: plain Python is cheaper than numpy here.)"""
         f = self.f
-        prev, last = f[:, :, -3].tolist(), f[:, :, -2].tolist()
-        w = [1.0 - p / self.dxi for p in self.psi.tolist()]
-        end = [[b + (b - a) * wc for a, b, wc in zip(pa, pb, w)] for pa, pb in zip(prev, last)]
-        for field in (AGE, SHEAR):
-            end[field] = [max(x, 0.0) for x in end[field]]
-        f[:, :, -1] = end
+        cols = f[:fields, :, -3:-1].tolist()
+        for c, psi in enumerate(self.psi.tolist()):
+            w = 1.0 - psi / self.dxi
+            for k in range(fields):
+                a, b = cols[k][c]
+                x = b + (b - a) * w
+                f[k, c, -1] = x if k == ZK or k == Q or x > 0.0 else 0.0
 
     # --- changes of the contact length, and FMU state -------------------------------------------
     def remap(self, L):
