@@ -17,9 +17,16 @@ from .sinkage import _phi
 IDEAL, JANOSI = 1, 2
 
 
+def _sat_and_slope(x):
+    """(sat(x), sat'(x)): x clipped to [-1, 1] and its slope (1 inside, 0 outside and at the kinks)."""
+    if -1.0 < x < 1.0:
+        return x, 1.0
+    return (-1.0 if x < -1.0 else (1.0 if x > 1.0 else x)), 0.0
+
+
 def sat(x):
     """Saturation: x clipped to [-1, 1] (the regularised sign)."""
-    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
+    return _sat_and_slope(x)[0]
 
 
 def thrust_ideal(belt, u, k_s):
@@ -52,17 +59,22 @@ def sat_integrals(w, omega, L, eps):
     in each piece sat(g) is linear or constant in y, and the integrals are polynomials. The derivatives
     come from the linear piece alone (sat' = 1 there): ∂sat/∂w = 1/ε, ∂sat/∂ω = -y/ε.
     """
-    lo, hi = -0.5 * L, 0.5 * L
-    cuts = [lo, hi]
+    hi = 0.5 * L
+    lo = -hi
     if omega != 0.0:
-        for g in (-1.0, 1.0):
-            y = (w - eps * g) / omega
-            if lo < y < hi:
-                cuts.append(y)
-    cuts.sort()
+        # the cuts where g = +1 and g = -1, in increasing order, clipped to the interval (a cut outside
+        # it leaves an empty piece, skipped below)
+        c1, c2 = (w - eps) / omega, (w + eps) / omega
+        if c2 < c1:
+            c1, c2 = c2, c1
+        c1 = lo if c1 < lo else (hi if c1 > hi else c1)
+        c2 = lo if c2 < lo else (hi if c2 > hi else c2)
+        pieces = ((lo, c1), (c1, c2), (c2, hi))
+    else:
+        pieces = ((lo, hi),)
     i0 = i1 = 0.0
     m0 = m1 = m2 = 0.0  # ∫ 1, y, y² over the linear piece
-    for a, b in zip(cuts[:-1], cuts[1:]):
+    for a, b in pieces:
         if b <= a:
             continue
         g_mid = (w - omega * 0.5 * (a + b)) / eps
@@ -71,15 +83,13 @@ def sat_integrals(w, omega, L, eps):
             i0 += (w * p0 - omega * p1) / eps
             i1 += (w * p1 - omega * p2) / eps
             m0, m1, m2 = m0 + p0, m1 + p1, m2 + p2
+        elif g_mid > 0:
+            i0 += b - a
+            i1 += (b * b - a * a) / 2.0
         else:
-            sgn = 1.0 if g_mid > 0 else -1.0
-            i0 += sgn * (b - a)
-            i1 += sgn * (b * b - a * a) / 2.0
+            i0 -= b - a
+            i1 -= (b * b - a * a) / 2.0
     return i0, i1, (m0 / eps, -m1 / eps), (m1 / eps, -m2 / eps)
-
-
-def _sat_slope(x):
-    return 1.0 if -1.0 < x < 1.0 else 0.0
 
 
 def thrust_slope(thrust, u_k, eps_speed, rel_step=1e-7):
@@ -89,44 +99,47 @@ def thrust_slope(thrust, u_k, eps_speed, rel_step=1e-7):
 
 
 def ground_forces(u, w, omega, thrust_left, thrust_right, B, L, F_T_left, F_T_right, R_left, R_right,
-                  eps_slide, eps_speed):
+                  eps_slide, eps_speed, slopes=None):
     """Forces of both crawlers on the vehicle for body velocities (u, w, ω), and their Jacobian.
 
     ``thrust_left(u_k)``, ``thrust_right(u_k)`` are the thrust laws of the crawlers against their own
     ground speed (the belt speed is inside them); R_… are the magnitudes of the motion resistance,
-    applied against the crawler's motion as -R sat(u_k/eps_speed). Returns
+    applied against the crawler's motion as -R sat(u_k/eps_speed). ``slopes`` = (dT_left/du_k,
+    dT_right/du_k) when the thrust laws are linear with known slopes (:func:`linearised_thrust`);
+    without it (None) the slopes are central differences of the laws (:func:`thrust_slope`). Returns
 
     * per crawler (left, right): thrust, resistance force (forward positive), lateral force (x
       positive), yaw moment of the lateral force about O'', and the thrust's slope dT/du_k;
     * the totals (Fx, Fy, Mz) at O'';
-    * the Jacobian ∂(Fx, Fy, Mz)/∂(u, w, ω) at fixed F_T, R (analytic; the thrust law's slope by a
-      central difference), with which the vehicle integrates the stiff ground forces implicitly.
+    * the Jacobian ∂(Fx, Fy, Mz)/∂(u, w, ω) at fixed F_T, R (analytic; the thrust law's slope as
+      given or by a central difference), with which the vehicle integrates the stiff ground forces
+      implicitly; rows Fx, Fy, Mz (lists), columns u, w, ω.
     """
-    i0, i1, di0, di1 = sat_integrals(w, omega, L, eps_slide)  # the same for both crawlers
-    per = []
-    Fx = Fy = Mz = 0.0
-    J = [[0.0] * 3 for _ in range(3)]  # rows Fx, Fy, Mz; columns u, w, ω
-    for x_k, thrust, F_T, R in ((-0.5 * B, thrust_left, F_T_left, R_left), (0.5 * B, thrust_right, F_T_right, R_right)):
-        u_k = u + omega * x_k
-        T = thrust(u_k)
-        res = -R * sat(u_k / eps_speed)
-        f_lat, m_lat = -F_T * i0, F_T * i1  # m_lat: moment of f_x = -F_T sat at (x_k, y) is -y f_x
-        dT = thrust_slope(thrust, u_k, eps_speed)
-        per.append((T, res, f_lat, m_lat, dT))
-        Fy += T + res
-        Fx += f_lat
-        Mz += x_k * (T + res) + m_lat
-        # longitudinal slope of this crawler's force in its ground speed u_k = u + ω x_k
-        slope = dT - R * _sat_slope(u_k / eps_speed) / eps_speed
-        J[1][0] += slope
-        J[1][2] += slope * x_k
-        J[2][0] += x_k * slope
-        J[2][2] += x_k * x_k * slope
-        J[0][1] -= F_T * di0[0]
-        J[0][2] -= F_T * di0[1]
-        J[2][1] += F_T * di1[0]
-        J[2][2] += F_T * di1[1]
-    return per, (Fx, Fy, Mz), J
+    i0, i1, (di0_w, di0_om), (di1_w, di1_om) = sat_integrals(w, omega, L, eps_slide)  # the same for both
+    # crawler k at x_k = ∓B/2 has the ground speed u_k = u + ω x_k
+    x_l, x_r = -0.5 * B, 0.5 * B
+    u_l, u_r = u + omega * x_l, u + omega * x_r
+    T_l, T_r = thrust_left(u_l), thrust_right(u_r)
+    if slopes is None:
+        dT_l, dT_r = thrust_slope(thrust_left, u_l, eps_speed), thrust_slope(thrust_right, u_r, eps_speed)
+    else:
+        dT_l, dT_r = slopes
+    s_l, ds_l = _sat_and_slope(u_l / eps_speed)
+    s_r, ds_r = _sat_and_slope(u_r / eps_speed)
+    res_l, res_r = -R_left * s_l, -R_right * s_r
+    # lateral force and its moment about O'' (the moment of f_x = -F_T sat at (x_k, y) is -y f_x)
+    f_l, f_r = -F_T_left * i0, -F_T_right * i0
+    m_l, m_r = F_T_left * i1, F_T_right * i1
+    # longitudinal slope of each crawler's force in its ground speed
+    k_l = dT_l - R_left * ds_l / eps_speed
+    k_r = dT_r - R_right * ds_r / eps_speed
+    long_l, long_r = T_l + res_l, T_r + res_r
+    J = [[0.0, -F_T_left * di0_w - F_T_right * di0_w, -F_T_left * di0_om - F_T_right * di0_om],
+         [k_l + k_r, 0.0, k_l * x_l + k_r * x_r],
+         [x_l * k_l + x_r * k_r, F_T_left * di1_w + F_T_right * di1_w,
+          x_l * x_l * k_l + F_T_left * di1_om + x_r * x_r * k_r + F_T_right * di1_om]]
+    return ([(T_l, res_l, f_l, m_l, dT_l), (T_r, res_r, f_r, m_r, dT_r)],
+            (f_l + f_r, long_l + long_r, (x_l * long_l + m_l) + (x_r * long_r + m_r)), J)
 
 
 def linearised_thrust(T0, slope, u_lin):
