@@ -13,6 +13,7 @@ valid range; the state and the outputs stay as they were. See docs/robustness.md
 """
 
 import math
+import operator
 
 import pythonfmu
 from pythonfmu import Fmi2Slave
@@ -108,6 +109,31 @@ _GROUND = ("thrust_left", "thrust_right", "dthrust_left", "dthrust_right", "R_le
 _STATE = ("u", "w", "omega", "X", "Y", "psi")
 _POSITIVE = ("W", "B", "L", "max_step", "eps_slide", "eps_speed")  # parameters whose lower bound 0 is excluded
 _UNIT = {s.name: s.unit for s in VARIABLES}
+_SPECS = {s.name: s for s in VARIABLES}
+#: (name, lo, hi, lo_open, unit) of every parameter and (name, lo, hi, unit) of every ground input (in
+#: the order of _GROUND), for their range checks
+_PARAMETER_CHECKS = tuple((s.name, s.min, s.max, s.name in _POSITIVE, s.unit) for s in VARIABLES
+                          if s.causality == "parameter")
+_GROUND_CHECKS = tuple((n, _SPECS[n].min, _SPECS[n].max, _SPECS[n].unit) for n in _GROUND)
+_ground_inputs = operator.attrgetter(*_GROUND)  # slave -> the tuple of its ground inputs
+_state = operator.attrgetter(*_STATE)
+_INF = math.inf
+_isfinite = math.isfinite
+
+
+def _parameter_property(name):
+    """A parameter as a property: writing it (fmi2SetReal/Integer, fmi2SetFMUstate, Python code) marks
+    the checked parameters as stale, so that the next doStep checks them again."""
+    key = "_parameter_" + name
+
+    def get(self):
+        return self.__dict__[key]
+
+    def set(self, value):
+        self.__dict__[key] = value
+        self.__dict__["_checked"] = None
+
+    return property(get, set, doc=f"parameter {name} (writing it makes doStep check the parameters again)")
 
 
 class VehicleDynamics(Fmi2Slave):
@@ -123,6 +149,7 @@ class VehicleDynamics(Fmi2Slave):
         super().__init__(**kwargs)
         register_variables(self, VARIABLES, pythonfmu)
         self._ok = False
+        self._checked = None  # the checked parameters (see _parameters); None: to be checked
 
     def to_xml(self, model_options=dict()):
         # the velocities and the pose are states: outputs depend on no input directly
@@ -134,17 +161,19 @@ class VehicleDynamics(Fmi2Slave):
         return root
 
     def _parameters(self):
-        """(m, I_G, B, S0) after checking every parameter's range."""
-        for spec in VARIABLES:
-            if spec.causality == "parameter":
-                check_range(spec.name, float(getattr(self, spec.name)), spec.min, spec.max,
-                            lo_open=spec.name in _POSITIVE, unit=spec.unit)
+        """(m, I_G, B, S0, L, eps_slide, eps_speed, n_sub, max_step) after checking every parameter's
+        range; kept until a parameter is written again (then checked again at the next doStep)."""
+        for name, lo, hi, lo_open, unit in _PARAMETER_CHECKS:
+            check_range(name, float(getattr(self, name)), lo, hi, lo_open=lo_open, unit=unit)
         W, B, L, S0 = float(self.W), float(self.B), float(self.L), float(self.S0)
         if abs(S0) > L / 2:
             raise InputRangeError(f"S0 = {S0!r} m is outside its valid range [-L/2, L/2] = [{-L / 2:g}, {L / 2:g}] m")
         m = float(self.mass) if float(self.mass) > 0 else W / G
         I_G = float(self.I_G) if float(self.I_G) > 0 else vehicle.yaw_inertia_default(m, B, L)
-        return m, I_G, B, S0
+        checked = (m, I_G, B, S0, L, float(self.eps_slide), float(self.eps_speed), int(self.n_sub),
+                   float(self.max_step))
+        self._checked = checked
+        return checked
 
     def _publish_speeds(self, B):
         self.v_left, self.v_right = vehicle.crawler_ground_speeds(self.u, self.omega, B)
@@ -168,7 +197,7 @@ class VehicleDynamics(Fmi2Slave):
         logged with status fmi2Error, and every doStep returns fmi2Discard with the message."""
         self._ok = False
         try:
-            _, _, B, _ = self._parameters()
+            B = self._parameters()[2]
             self.u, self.w, self.omega = float(self.u0), float(self.w0), float(self.omega0)
             self.X, self.Y, self.psi = float(self.X0), float(self.Y0), float(self.psi0)
             self._publish_speeds(B)
@@ -182,49 +211,59 @@ class VehicleDynamics(Fmi2Slave):
     def do_step(self, current_time, step_size):
         """One step; fmi2Discard (False) with a logged message for anything refused or unexpected.
 
-        A refused step changes neither the state nor any output."""
+        The parameters are checked when initialisation ends and again only after one has been written;
+        the communication point, the step size and the ground inputs at every step. A refused step
+        changes neither the state nor any output."""
         try:
-            m, I_G, B, S0 = self._parameters()
-            check_range("current communication point", float(current_time), unit="s")
-            check_range("step size", float(step_size), 0.0, float(self.max_step), lo_open=True, unit="s")
-            g = {}
-            for spec in VARIABLES:
-                if spec.name in _GROUND:
-                    g[spec.name] = check_range(spec.name, float(getattr(self, spec.name)), spec.min, spec.max,
-                                               unit=spec.unit)
+            p = self._checked
+            if p is None:  # not checked since a parameter was written (or refused): check them now
+                p = self._parameters()
+            m, I_G, B, S0, L, eps_slide, eps_speed, n_sub, max_step = p
+            if not -_INF < current_time < _INF:
+                check_range("current communication point", float(current_time), unit="s")
+            if not 0.0 < step_size <= max_step:
+                check_range("step size", float(step_size), 0.0, max_step, lo_open=True, unit="s")
+            g = _ground_inputs(self)
+            for value, (name, lo, hi, unit) in zip(g, _GROUND_CHECKS):
+                if not lo <= value <= hi:  # also NaN (the bounds are finite)
+                    check_range(name, float(value), lo, hi, unit=unit)
             if not self._ok:
                 self.exit_initialization_mode()
                 if not self._ok:
                     return False
-            state = [float(getattr(self, n)) for n in _STATE]
-            new = [float(x) for x in vehicle.step_nonlinear(state, step_size, self._ground(g, B), m, I_G, S0,
-                                                            int(self.n_sub))]
-            if not all(math.isfinite(x) for x in new):
+            new = vehicle.step_nonlinear(_state(self), step_size,
+                                         self._ground(g, B, L, eps_slide, eps_speed), m, I_G, S0, n_sub)
+            u, w, omega, X, Y, psi = new
+            if not (_isfinite(u) and _isfinite(w) and _isfinite(omega) and _isfinite(X) and _isfinite(Y)
+                    and _isfinite(psi)):
                 raise InputRangeError(f"the step of {step_size!r} s gave a non-finite state "
                                       f"{dict(zip(_STATE, new))!r}; the step is refused and the state kept")
-            speeds = vehicle.crawler_ground_speeds(new[0], new[2], B)
+            v_left, v_right = vehicle.crawler_ground_speeds(u, omega, B)
         except (InputRangeError, ZeroDivisionError) as err:
             self.log(str(err), Fmi2Status.error)
             return False
         except Exception as err:  # never passed on: pythonfmu would return fmi2Fatal
             self.log(f"doStep at t = {current_time!r} s: unexpected {type(err).__name__}: {err}", Fmi2Status.error)
             return False
-        for name, value in zip(_STATE, new):
-            setattr(self, name, value)
-        self.v_left, self.v_right = speeds
+        self.u, self.w, self.omega, self.X, self.Y, self.psi = u, w, omega, X, Y, psi
+        self.v_left, self.v_right = v_left, v_right
         return True
 
-    def _ground(self, g, B):
-        """forces(v) of the ground on the vehicle for the step: the thrusts linearised about TerrainTrack's
-        evaluation point, the resistances and the lateral Coulomb law at v itself (turntrac.coupling)."""
-        eps_slide, eps_speed, L = float(self.eps_slide), float(self.eps_speed), float(self.L)
-        thrusts = [coupling.linearised_thrust(g[f"thrust_{side}"], g[f"dthrust_{side}"],
-                                              g["u_lin"] + x * g["omega_lin"])
-                   for side, x in (("left", -0.5 * B), ("right", 0.5 * B))]
+    @staticmethod
+    def _ground(g, B, L, eps_slide, eps_speed):
+        """forces(u, w, ω) of the ground on the vehicle for the step, from the ground inputs ``g`` (in
+        the order of _GROUND): the thrusts linearised about TerrainTrack's evaluation point (their
+        slopes exact), the resistances and the lateral Coulomb law at (u, w, ω) itself (turntrac.coupling)."""
+        T_l, T_r, dT_l, dT_r, R_l, R_r, F_T_l, F_T_r, u_lin, omega_lin = g
+        x_l, x_r = -0.5 * B, 0.5 * B  # the crawlers' lateral positions
+        thrust_l = coupling.linearised_thrust(T_l, dT_l, u_lin + x_l * omega_lin)
+        thrust_r = coupling.linearised_thrust(T_r, dT_r, u_lin + x_r * omega_lin)
+        slopes = (dT_l, dT_r)
+        ground_forces = coupling.ground_forces
 
-        def forces(v):
-            _, F, J = coupling.ground_forces(v[0], v[1], v[2], thrusts[0], thrusts[1], B, L, g["F_T_left"],
-                                             g["F_T_right"], g["R_left"], g["R_right"], eps_slide, eps_speed)
+        def forces(u, w, omega):
+            _, F, J = ground_forces(u, w, omega, thrust_l, thrust_r, B, L, F_T_l, F_T_r, R_l, R_r, eps_slide,
+                                    eps_speed, slopes)
             return F, J
         return forces
 
@@ -236,7 +275,11 @@ class VehicleDynamics(Fmi2Slave):
         for spec in VARIABLES:
             setattr(self, spec.name, spec.start if spec.start is not None
                     else {"Boolean": False, "Integer": 0}.get(spec.kind, 0.0))
-        self._ok = False
+        self._ok = False  # (writing the parameters above made them to be checked again)
+
+
+for _name, *_ in _PARAMETER_CHECKS:
+    setattr(VehicleDynamics, _name, _parameter_property(_name))
 
 
 # --- pythonfmu 0.7.0 runs this file a second time at every fmi2Instantiate ------------------------------------

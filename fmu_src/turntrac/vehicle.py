@@ -17,21 +17,35 @@ import math
 
 
 def _solve3(A, b):
-    """Solve a 3x3 linear system by Gaussian elimination with partial pivoting (plain floats)."""
-    M = [list(A[0]) + [b[0]], list(A[1]) + [b[1]], list(A[2]) + [b[2]]]
-    for col in range(3):
-        piv = max(range(col, 3), key=lambda r: abs(M[r][col]))
-        M[col], M[piv] = M[piv], M[col]
-        if M[col][col] == 0.0:
-            raise ZeroDivisionError("singular vehicle system")
-        for r in range(col + 1, 3):
-            f = M[r][col] / M[col][col]
-            for c in range(col, 4):
-                M[r][c] -= f * M[col][c]
-    x = [0.0, 0.0, 0.0]
-    for r in (2, 1, 0):
-        x[r] = (M[r][3] - sum(M[r][c] * x[c] for c in range(r + 1, 3))) / M[r][r]
-    return x
+    """Solve a 3x3 linear system by Gaussian elimination with partial pivoting (plain floats, unrolled)."""
+    r0, r1, r2 = (*A[0], b[0]), (*A[1], b[1]), (*A[2], b[2])
+    # column 0: the first row of largest |a_r0| is the pivot (swapped with row 0)
+    if abs(r1[0]) > abs(r0[0]):
+        if abs(r2[0]) > abs(r1[0]):
+            r0, r2 = r2, r0
+        else:
+            r0, r1 = r1, r0
+    elif abs(r2[0]) > abs(r0[0]):
+        r0, r2 = r2, r0
+    p0, p1, p2, pb = r0
+    if p0 == 0.0:
+        raise ZeroDivisionError("singular vehicle system")
+    f = r1[0] / p0
+    q1, q2, qb = r1[1] - f * p1, r1[2] - f * p2, r1[3] - f * pb
+    f = r2[0] / p0
+    s1, s2, sb = r2[1] - f * p1, r2[2] - f * p2, r2[3] - f * pb
+    # column 1
+    if abs(s1) > abs(q1):
+        q1, q2, qb, s1, s2, sb = s1, s2, sb, q1, q2, qb
+    if q1 == 0.0:
+        raise ZeroDivisionError("singular vehicle system")
+    f = s1 / q1
+    s2, sb = s2 - f * q2, sb - f * qb
+    if s2 == 0.0:
+        raise ZeroDivisionError("singular vehicle system")
+    x2 = sb / s2
+    x1 = (qb - q2 * x2) / q1
+    return (pb - (p1 * x1 + p2 * x2)) / p0, x1, x2
 
 
 def accelerations_rhs(v, F, m, S0):
@@ -64,52 +78,60 @@ def yaw_inertia_default(m, B, L):
 
 def step_nonlinear(state, h, forces, m, I_G, S0, n_sub=1, tol=1e-11, max_iter=40):
     """Advance ``state`` = [u, w, ω, X, Y, ψ] by h [s] with the backward Euler method on the full
-    (non-smooth) ground forces: ``forces(v) -> ((Fx, Fy, Mz), J)`` for body velocities v = (u, w, ω).
+    (non-smooth) ground forces: ``forces(u, w, ω) -> ((Fx, Fy, Mz), J)`` for body velocities (u, w, ω),
+    J the Jacobian ∂(Fx, Fy, Mz)/∂(u, w, ω) (rows indexable, as from :func:`turntrac.coupling.ground_forces`).
 
     Each sub-step solves M (v₊ - v)/h_s = r(v₊) by Newton's method with a backtracking line search
     (the regularised Coulomb laws are piecewise linear: a full Newton step from a saturated branch
-    jumps over the kink). The laws are monotone, so the step is dissipative and stable however stiff
-    they are. Returns the new state (a list).
+    jumps over the kink). Newton stops when the update is below ``tol`` relative to the iterate (that
+    last update is applied without evaluating the forces again). The laws are monotone, so the step is
+    dissipative and stable however stiff they are. Returns the new state (a list).
     """
-    u0, w0, om0, X, Y, psi = state
-    M = mass_matrix(m, I_G, S0)
-    scale = (1.0 / m, 1.0 / m, 1.0 / I_G)  # residual rows in velocity units
+    _, _, _, X, Y, psi = state
+    (M00, M01, M02), (M10, M11, M12), (M20, M21, M22) = mass_matrix(m, I_G, S0)
+    s_m, s_I = 1.0 / m, 1.0 / I_G  # residual rows in velocity units
     hs = h / n_sub
-    v = [u0, w0, om0]
+    vu, vw, vo = state[0], state[1], state[2]
+    sqrt = math.sqrt
 
-    def residual(x):
-        F, J = forces(x)
-        r, dr = accelerations_rhs(x, F, m, S0)
-        res = [sum(M[i][j] * (x[j] - v[j]) for j in range(3)) - hs * r[i] for i in range(3)]
-        return res, J, dr
-
-    def norm(res):
-        return math.sqrt(sum((res[i] * scale[i]) ** 2 for i in range(3)))
+    def residual(xu, xw, xo):
+        """(residual of the backward Euler equations at x, the force Jacobian, the jacobian of r)."""
+        F, J = forces(xu, xw, xo)
+        (r0, r1, r2), dr = accelerations_rhs((xu, xw, xo), F, m, S0)
+        du, dw, do = xu - vu, xw - vw, xo - vo
+        return ((M00 * du + M01 * dw + M02 * do - hs * r0, M10 * du + M11 * dw + M12 * do - hs * r1,
+                 M20 * du + M21 * dw + M22 * do - hs * r2), J, dr)
 
     for _ in range(n_sub):
-        x = list(v)
-        res, J, dr = residual(x)
+        xu, xw, xo = vu, vw, vo
+        (e0, e1, e2), J, dr = residual(xu, xw, xo)
         for _ in range(max_iter):
-            JF = (J[1], J[0], tuple(J[2][j] - S0 * J[0][j] for j in range(3)))
-            A = [[M[i][j] - hs * (JF[i][j] + dr[i][j]) for j in range(3)] for i in range(3)]
-            dx = _solve3(A, [-q for q in res])
-            if max(abs(d) for d in dx) <= tol * (1.0 + max(abs(q) for q in x)):
-                x = [x[j] + dx[j] for j in range(3)]  # converged (to round-off of the stiff laws)
+            (Jx0, Jx1, Jx2), (Jy0, Jy1, Jy2), (Jm0, Jm1, Jm2) = J
+            (d00, d01, d02), (d10, d11, d12), (d20, d21, d22) = dr
+            # Newton matrix M - h_s (∂F/∂v + ∂r/∂v), the force rows in the order of M v̇ = r: Fy, Fx, Mz - S0 Fx
+            du, dw, do = _solve3(((M00 - hs * (Jy0 + d00), M01 - hs * (Jy1 + d01), M02 - hs * (Jy2 + d02)),
+                                  (M10 - hs * (Jx0 + d10), M11 - hs * (Jx1 + d11), M12 - hs * (Jx2 + d12)),
+                                  (M20 - hs * (Jm0 - S0 * Jx0 + d20), M21 - hs * (Jm1 - S0 * Jx1 + d21),
+                                   M22 - hs * (Jm2 - S0 * Jx2 + d22))),
+                                 (-e0, -e1, -e2))
+            if max(abs(du), abs(dw), abs(do)) <= tol * (1.0 + max(abs(xu), abs(xw), abs(xo))):
+                xu, xw, xo = xu + du, xw + dw, xo + do  # converged (to round-off of the stiff laws)
                 break
-            n0, alpha = norm(res), 1.0
+            n0, alpha = sqrt((e0 * s_m) ** 2 + (e1 * s_m) ** 2 + (e2 * s_I) ** 2), 1.0
             while True:  # backtracking: halve the step until the residual decreases
-                trial = [x[j] + alpha * dx[j] for j in range(3)]
-                res_t, J_t, dr_t = residual(trial)
-                if norm(res_t) <= (1.0 - 1e-4 * alpha) * n0 or alpha < 1.0 / 1024:
+                tu, tw, to = xu + alpha * du, xw + alpha * dw, xo + alpha * do
+                (t0, t1, t2), J, dr = residual(tu, tw, to)
+                if sqrt((t0 * s_m) ** 2 + (t1 * s_m) ** 2 + (t2 * s_I) ** 2) <= (1.0 - 1e-4 * alpha) * n0 \
+                        or alpha < 1.0 / 1024:
                     break
                 alpha *= 0.5
-            x, res, J, dr = trial, res_t, J_t, dr_t
-        psi_new = psi + 0.5 * hs * (v[2] + x[2])
+            xu, xw, xo, e0, e1, e2 = tu, tw, to, t0, t1, t2
+        psi_new = psi + 0.5 * hs * (vo + xo)
         psi_mid = 0.5 * (psi + psi_new)
-        um, wm = 0.5 * (v[0] + x[0]), 0.5 * (v[1] + x[1])
+        um, wm = 0.5 * (vu + xu), 0.5 * (vw + xw)
         c, s = math.cos(psi_mid), math.sin(psi_mid)
         X += hs * (um * c + wm * s)
         Y += hs * (um * s - wm * c)
         psi = psi_new
-        v = x
-    return [v[0], v[1], v[2], X, Y, psi]
+        vu, vw, vo = xu, xw, xo
+    return [vu, vw, vo, X, Y, psi]
