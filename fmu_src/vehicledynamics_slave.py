@@ -115,7 +115,10 @@ _SPECS = {s.name: s for s in VARIABLES}
 _PARAMETER_CHECKS = tuple((s.name, s.min, s.max, s.name in _POSITIVE, s.unit) for s in VARIABLES
                           if s.causality == "parameter")
 _GROUND_CHECKS = tuple((n, _SPECS[n].min, _SPECS[n].max, _SPECS[n].unit) for n in _GROUND)
+_GROUND_LO = tuple(c[1] for c in _GROUND_CHECKS)
+_GROUND_HI = tuple(c[2] for c in _GROUND_CHECKS)
 _ground_inputs = operator.attrgetter(*_GROUND)  # slave -> the tuple of its ground inputs
+_le = operator.le
 _state = operator.attrgetter(*_STATE)
 _INF = math.inf
 _isfinite = math.isfinite
@@ -224,8 +227,8 @@ class VehicleDynamics(Fmi2Slave):
             if not 0.0 < step_size <= max_step:
                 check_range("step size", float(step_size), 0.0, max_step, lo_open=True, unit="s")
             g = _ground_inputs(self)
-            for value, (name, lo, hi, unit) in zip(g, _GROUND_CHECKS):
-                if not lo <= value <= hi:  # also NaN (the bounds are finite)
+            if not (all(map(_le, _GROUND_LO, g)) and all(map(_le, g, _GROUND_HI))):  # also NaN (finite bounds)
+                for value, (name, lo, hi, unit) in zip(g, _GROUND_CHECKS):  # the first one refused
                     check_range(name, float(value), lo, hi, unit=unit)
             if not self._ok:
                 self.exit_initialization_mode()

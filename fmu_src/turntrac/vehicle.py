@@ -114,7 +114,8 @@ def step_nonlinear(state, h, forces, m, I_G, S0, n_sub=1, tol=1e-11, max_iter=40
                                   (M20 - hs * (Jm0 - S0 * Jx0 + d20), M21 - hs * (Jm1 - S0 * Jx1 + d21),
                                    M22 - hs * (Jm2 - S0 * Jx2 + d22))),
                                  (-e0, -e1, -e2))
-            if max(abs(du), abs(dw), abs(do)) <= tol * (1.0 + max(abs(xu), abs(xw), abs(xo))):
+            small = tol * (1.0 + max(abs(xu), abs(xw), abs(xo)))
+            if abs(du) <= small and abs(dw) <= small and abs(do) <= small:
                 xu, xw, xo = xu + du, xw + dw, xo + do  # converged (to round-off of the stiff laws)
                 break
             n0, alpha = sqrt((e0 * s_m) ** 2 + (e1 * s_m) ** 2 + (e2 * s_I) ** 2), 1.0
