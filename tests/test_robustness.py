@@ -296,6 +296,28 @@ def test_bad_parameter_is_refused_at_initialisation_and_reset_recovers(start, ki
     assert outputs(inst) == fresh[-1]
 
 
+@pytest.mark.parametrize("name, bad, good, message", [
+    ("S0", 2.0, 0.4, "S0 = 2.0 m is outside its valid range [-L/2, L/2] = [-1.65, 1.65] m"),
+    ("n_sub", 0, 3, "n_sub = 0.0 is outside its valid range [1, 100000]"),
+])
+def test_vehicle_parameter_written_after_initialisation_is_checked_again(start, name, bad, good, message):
+    # VehicleDynamics checks its parameters when initialisation ends and again only after one is written
+    # (fmi2SetReal/Integer, fmi2SetFMUstate): a bad value is refused at every doStep until corrected
+    inst = start("vd")
+    assert step(inst, 0.0, 0.01) == OK
+    inst.set({name: bad})
+    refused(inst, 0.01, 0.01, message)
+    refused(inst, 0.01, 0.01, message)
+    inst.set({name: good})  # corrected: the step is taken with the new value, from the state kept
+    assert step(inst, 0.01, 0.01) == OK, inst.messages
+    ref = start("vd")
+    assert step(ref, 0.0, 0.01) == OK
+    ref.set({name: good})
+    assert step(ref, 0.01, 0.01) == OK
+    assert outputs(inst) == outputs(ref)
+    assert outputs(inst) != stepped(start, "vd", 2, h=0.01)[-1]  # the new value was used
+
+
 # --- 3: step sizes --------------------------------------------------------------------------------------
 
 STEP_CASES = [("tt", h, 3600.0) for h in (0.0, -0.1, NAN, INF, -INF, 3600.5, 1e6)] + \
