@@ -109,12 +109,17 @@ _GROUND = ("thrust_left", "thrust_right", "dthrust_left", "dthrust_right", "R_le
 _STATE = ("u", "w", "omega", "X", "Y", "psi")
 _POSITIVE = ("W", "B", "L", "max_step", "eps_slide", "eps_speed")  # parameters whose lower bound 0 is excluded
 _UNIT = {s.name: s.unit for s in VARIABLES}
-_SPECS = {s.name: s for s in VARIABLES}
-#: (name, lo, hi, lo_open, unit) of every parameter and (name, lo, hi, unit) of every ground input (in
-#: the order of _GROUND), for their range checks
-_PARAMETER_CHECKS = tuple((s.name, s.min, s.max, s.name in _POSITIVE, s.unit) for s in VARIABLES
-                          if s.causality == "parameter")
-_GROUND_CHECKS = tuple((n, _SPECS[n].min, _SPECS[n].max, _SPECS[n].unit) for n in _GROUND)
+#: (name, lo, hi, lo_open, unit) of every parameter and (name, lo, hi, unit) of every ground input, for
+#: their range checks. (Plain loops: a comprehension here would look its names up in the module's globals,
+#: which in pythonfmu's second run of this file may be another build's; see the end of the file.)
+_PARAMETER_CHECKS, _GROUND_CHECKS = [], []
+for _s in VARIABLES:
+    if _s.causality == "parameter":
+        _PARAMETER_CHECKS.append((_s.name, _s.min, _s.max, _s.name in _POSITIVE, _s.unit))
+    elif _s.causality == "input":
+        _GROUND_CHECKS.append((_s.name, _s.min, _s.max, _s.unit))
+_PARAMETER_CHECKS, _GROUND_CHECKS = tuple(_PARAMETER_CHECKS), tuple(_GROUND_CHECKS)
+assert tuple(c[0] for c in _GROUND_CHECKS) == _GROUND
 _GROUND_LO = tuple(c[1] for c in _GROUND_CHECKS)
 _GROUND_HI = tuple(c[2] for c in _GROUND_CHECKS)
 _ground_inputs = operator.attrgetter(*_GROUND)  # slave -> the tuple of its ground inputs
