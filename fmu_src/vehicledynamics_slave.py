@@ -283,7 +283,7 @@ class VehicleDynamics(Fmi2Slave):
         for spec in VARIABLES:
             setattr(self, spec.name, spec.start if spec.start is not None
                     else {"Boolean": False, "Integer": 0}.get(spec.kind, 0.0))
-        self._ok = False  # (writing the parameters above made them to be checked again)
+        self._ok = False  # (writing the parameters above marked them to be checked again)
 
 
 for _name, *_ in _PARAMETER_CHECKS:
