@@ -16,24 +16,23 @@ stable for any stiffness of the ideal thrust law and the regularised Coulomb law
 import math
 
 
-def _solve3(A, b):
-    """Solve a 3x3 linear system by Gaussian elimination with partial pivoting (plain floats, unrolled)."""
-    r0, r1, r2 = (*A[0], b[0]), (*A[1], b[1]), (*A[2], b[2])
-    # column 0: the first row of largest |a_r0| is the pivot (swapped with row 0)
-    if abs(r1[0]) > abs(r0[0]):
-        if abs(r2[0]) > abs(r1[0]):
-            r0, r2 = r2, r0
+def _solve3(p0, p1, p2, pb, q0, q1, q2, qb, s0, s1, s2, sb):
+    """Solve a 3x3 linear system, given as its augmented rows (p0 p1 p2 | pb), (q0 q1 q2 | qb),
+    (s0 s1 s2 | sb), by Gaussian elimination with partial pivoting (plain floats, unrolled)."""
+    # column 0: the first row of largest |a_r0| is the pivot (swapped with the first row)
+    if abs(q0) > abs(p0):
+        if abs(s0) > abs(q0):
+            p0, p1, p2, pb, s0, s1, s2, sb = s0, s1, s2, sb, p0, p1, p2, pb
         else:
-            r0, r1 = r1, r0
-    elif abs(r2[0]) > abs(r0[0]):
-        r0, r2 = r2, r0
-    p0, p1, p2, pb = r0
+            p0, p1, p2, pb, q0, q1, q2, qb = q0, q1, q2, qb, p0, p1, p2, pb
+    elif abs(s0) > abs(p0):
+        p0, p1, p2, pb, s0, s1, s2, sb = s0, s1, s2, sb, p0, p1, p2, pb
     if p0 == 0.0:
         raise ZeroDivisionError("singular vehicle system")
-    f = r1[0] / p0
-    q1, q2, qb = r1[1] - f * p1, r1[2] - f * p2, r1[3] - f * pb
-    f = r2[0] / p0
-    s1, s2, sb = r2[1] - f * p1, r2[2] - f * p2, r2[3] - f * pb
+    f = q0 / p0
+    q1, q2, qb = q1 - f * p1, q2 - f * p2, qb - f * pb
+    f = s0 / p0
+    s1, s2, sb = s1 - f * p1, s2 - f * p2, sb - f * pb
     # column 1
     if abs(s1) > abs(q1):
         q1, q2, qb, s1, s2, sb = s1, s2, sb, q1, q2, qb
@@ -95,25 +94,24 @@ def step_nonlinear(state, h, forces, m, I_G, S0, n_sub=1, tol=1e-11, max_iter=40
     sqrt = math.sqrt
 
     def residual(xu, xw, xo):
-        """(residual of the backward Euler equations at x, the force Jacobian, the jacobian of r)."""
+        """(the 3 residuals of the backward Euler equations at x, the force Jacobian, the Jacobian of r)."""
         F, J = forces(xu, xw, xo)
         (r0, r1, r2), dr = accelerations_rhs((xu, xw, xo), F, m, S0)
         du, dw, do = xu - vu, xw - vw, xo - vo
-        return ((M00 * du + M01 * dw + M02 * do - hs * r0, M10 * du + M11 * dw + M12 * do - hs * r1,
-                 M20 * du + M21 * dw + M22 * do - hs * r2), J, dr)
+        return (M00 * du + M01 * dw + M02 * do - hs * r0, M10 * du + M11 * dw + M12 * do - hs * r1,
+                M20 * du + M21 * dw + M22 * do - hs * r2, J, dr)
 
     for _ in range(n_sub):
         xu, xw, xo = vu, vw, vo
-        (e0, e1, e2), J, dr = residual(xu, xw, xo)
+        e0, e1, e2, J, dr = residual(xu, xw, xo)
         for _ in range(max_iter):
             (Jx0, Jx1, Jx2), (Jy0, Jy1, Jy2), (Jm0, Jm1, Jm2) = J
             (d00, d01, d02), (d10, d11, d12), (d20, d21, d22) = dr
             # Newton matrix M - h_s (∂F/∂v + ∂r/∂v), the force rows in the order of M v̇ = r: Fy, Fx, Mz - S0 Fx
-            du, dw, do = _solve3(((M00 - hs * (Jy0 + d00), M01 - hs * (Jy1 + d01), M02 - hs * (Jy2 + d02)),
-                                  (M10 - hs * (Jx0 + d10), M11 - hs * (Jx1 + d11), M12 - hs * (Jx2 + d12)),
-                                  (M20 - hs * (Jm0 - S0 * Jx0 + d20), M21 - hs * (Jm1 - S0 * Jx1 + d21),
-                                   M22 - hs * (Jm2 - S0 * Jx2 + d22))),
-                                 (-e0, -e1, -e2))
+            du, dw, do = _solve3(M00 - hs * (Jy0 + d00), M01 - hs * (Jy1 + d01), M02 - hs * (Jy2 + d02), -e0,
+                                 M10 - hs * (Jx0 + d10), M11 - hs * (Jx1 + d11), M12 - hs * (Jx2 + d12), -e1,
+                                 M20 - hs * (Jm0 - S0 * Jx0 + d20), M21 - hs * (Jm1 - S0 * Jx1 + d21),
+                                 M22 - hs * (Jm2 - S0 * Jx2 + d22), -e2)
             small = tol * (1.0 + max(abs(xu), abs(xw), abs(xo)))
             if abs(du) <= small and abs(dw) <= small and abs(do) <= small:
                 xu, xw, xo = xu + du, xw + dw, xo + do  # converged (to round-off of the stiff laws)
@@ -121,7 +119,7 @@ def step_nonlinear(state, h, forces, m, I_G, S0, n_sub=1, tol=1e-11, max_iter=40
             n0, alpha = sqrt((e0 * s_m) ** 2 + (e1 * s_m) ** 2 + (e2 * s_I) ** 2), 1.0
             while True:  # backtracking: halve the step until the residual decreases
                 tu, tw, to = xu + alpha * du, xw + alpha * dw, xo + alpha * do
-                (t0, t1, t2), J, dr = residual(tu, tw, to)
+                t0, t1, t2, J, dr = residual(tu, tw, to)
                 if sqrt((t0 * s_m) ** 2 + (t1 * s_m) ** 2 + (t2 * s_I) ** 2) <= (1.0 - 1e-4 * alpha) * n0 \
                         or alpha < 1.0 / 1024:
                     break
