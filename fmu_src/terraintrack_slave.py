@@ -59,6 +59,15 @@ def _out(name, unit, desc, lo=-math.inf, hi=math.inf, kind="Real"):
     return VariableSpec(name, "output", kind, None, unit if kind == "Real" else "", desc, lo, hi)
 
 
+# (Plain loops here and below: a comprehension would look the names it uses up in the module's globals,
+# which in pythonfmu's second run of this file may be another build's; see the end of the file.)
+_SOIL_PARAMETERS, _COUPLING_PARAMETERS = [], []
+for _n in SOIL_RANGES:
+    _SOIL_PARAMETERS.append(_soil_parameter(_n))
+for _n, _d in (("k_ideal", 1e9), ("K_shear", 0.02), ("eps_slide", 1e-3), ("eps_speed", 1e-2)):
+    _lo, _hi, _, _, _unit, _desc = COUPLING_RANGES[_n]
+    _COUPLING_PARAMETERS.append(VariableSpec(_n, "parameter", "Real", _d, _unit, _desc, _lo, _hi))
+
 #: Every variable of TerrainTrack, in value-reference order.
 VARIABLES = (
     _vehicle_input("v_left", _V_LEFT0),
@@ -86,16 +95,14 @@ VARIABLES = (
     VariableSpec("start_undisturbed", "parameter", "Boolean", False, "",
                  "false: the soil starts in the steady state of the initial inputs; "
                  "true: from soil just loaded at the start time"),
-    *(_soil_parameter(n) for n in SOIL_RANGES),
+    *_SOIL_PARAMETERS,
     VariableSpec("soil_model", "parameter", "Integer", RHEOLOGICAL, "",
                  "; ".join(f"{k} = {v}" for k, v in SOIL_MODELS.items()) + " (SPEC 12; the classical models "
                  "are algebraic: no soil state)", min(SOIL_MODELS), max(SOIL_MODELS)),
     VariableSpec("thrust_law", "parameter", "Integer", IDEAL, "",
                  f"Crawler thrust against its belt speed (coupling outputs): {IDEAL} = ideal stiff law "
                  f"(follows the commanded kinematics), {JANOSI} = Janosi-Hanamoto, limited by the sediment", 1, 2),
-    *(VariableSpec(n, "parameter", "Real", d, COUPLING_RANGES[n][4], COUPLING_RANGES[n][5], COUPLING_RANGES[n][0],
-                   COUPLING_RANGES[n][1]) for n, d in (("k_ideal", 1e9), ("K_shear", 0.02), ("eps_slide", 1e-3),
-                                                       ("eps_speed", 1e-2))),
+    *_COUPLING_PARAMETERS,
     _out("F_i", "N", "Traction force the inner crawler must exert, forward positive (paper notation)"),
     _out("F_o", "N", "Traction force the outer crawler must exert, forward positive (paper notation)"),
     _out("Z_i", "m", "Sinkage of the inner crawler (mean sinkage; the Eq 7 number as printed)", 0.0),
@@ -152,10 +159,15 @@ VARIABLES = (
 )
 
 _COUPLING_INPUTS = ("belt_left", "belt_right", "w", "yaw_rate")
-_INPUTS = tuple(s.name for s in VARIABLES if s.causality == "input" and s.name not in _COUPLING_INPUTS)
 _COUPLING_OUTPUTS = ("thrust_left", "thrust_right", "resist_left", "resist_right", "F_lat_left", "F_lat_right",
                      "M_lat", "Fx", "Fy", "Mz", "u_lin", "w_lin", "omega_lin", "dthrust_left", "dthrust_right")
-_OUTPUTS = tuple(s for s in VARIABLES if s.causality == "output" and s.name not in _COUPLING_OUTPUTS)
+_INPUTS, _OUTPUTS = [], []
+for _s in VARIABLES:
+    if _s.causality == "input" and _s.name not in _COUPLING_INPUTS:
+        _INPUTS.append(_s.name)
+    elif _s.causality == "output" and _s.name not in _COUPLING_OUTPUTS:
+        _OUTPUTS.append(_s)
+_INPUTS, _OUTPUTS = tuple(_INPUTS), tuple(_OUTPUTS)
 _REAL_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Real")
 _BOOLEAN_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Boolean")
 _ALL_REAL_OUTPUTS = _REAL_OUTPUTS + _COUPLING_OUTPUTS  # in the order _publish computes them

@@ -27,7 +27,8 @@ except ImportError:  # run from the source tree: the package as installed
 
 with private_package("turntrac"):
     from turntrac import BASE_CASE, InputRangeError
-    from turntrac.fmi_description import VariableSpec, complete_model_description, register_variables
+    from turntrac.fmi_description import (FastRealAccess, VariableSpec, complete_model_description,
+                                          register_variables)
     from turntrac.units import G
     from turntrac.validation import check_range
     from turntrac import coupling, vehicle
@@ -144,7 +145,7 @@ def _parameter_property(name):
     return property(get, set, doc=f"parameter {name} (writing it makes doStep check the parameters again)")
 
 
-class VehicleDynamics(Fmi2Slave):
+class VehicleDynamics(FastRealAccess, Fmi2Slave):
     """Planar rigid body of a twin-crawler vehicle driven by the ground forces of TerrainTrack."""
 
     author = "Deep-sea crawler co-simulation team"

@@ -58,23 +58,30 @@ def test_check_vehicle_fast_path_refuses_like_the_array_path():
         assert m_scalar.startswith(f"{name} = ")
 
 
-def test_terrain_slave_real_accessors_match_pythonfmu(monkeypatch):
+@pytest.mark.parametrize("module, cls", [("terraintrack_slave", "TerrainTrack"),
+                                         ("vehicledynamics_slave", "VehicleDynamics")])
+def test_slave_real_accessors_match_pythonfmu(module, cls):
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1] / "fmu_src"))
-    import terraintrack_slave
-
-    s = terraintrack_slave.TerrainTrack(instance_name="fast-paths")
+    s = getattr(__import__(module), cls)(instance_name="fast-paths")
     s.enter_initialization_mode()
     s.exit_initialization_mode()
     reals = [vr for vr, v in s.vars.items() if type(v).__name__ == "Real"]
-    assert s.get_real(reals) == Fmi2Slave.get_real(s, reals)
-    values = [float(i) + 0.5 for i in range(len(reals))]
-    s.set_real(reals, values)
-    assert Fmi2Slave.get_real(s, reals) == values
-    boolean = next(vr for vr, v in s.vars.items() if type(v).__name__ == "Boolean")
-    with pytest.raises(TypeError):
-        s.get_real([boolean])
-    with pytest.raises(TypeError):
-        s.set_real([boolean], [1.0])
+    ports = [vr for vr in reals if s.vars[vr].causality.name in ("input", "output")]
+    parameter = next(vr for vr in reals if s.vars[vr].causality.name == "parameter")
+    assert s.get_real(reals) == Fmi2Slave.get_real(s, reals)  # (a parameter among them: pythonfmu's path)
+    assert s.get_real(ports) == Fmi2Slave.get_real(s, ports)  # inputs and outputs only: the fast path
+    values = [float(i) + 0.5 for i in range(len(ports))]
+    s.set_real(ports, values)
+    assert Fmi2Slave.get_real(s, ports) == values
+    start = Fmi2Slave.get_real(s, [parameter])[0]
+    s.set_real([ports[0], parameter], [-1.25, start + 1.0])  # through the parameter's setter
+    assert Fmi2Slave.get_real(s, [ports[0], parameter]) == [-1.25, start + 1.0]
+    boolean = next((vr for vr, v in s.vars.items() if type(v).__name__ != "Real"), None)
+    if boolean is not None:
+        with pytest.raises(TypeError):
+            s.get_real([boolean])
+        with pytest.raises(TypeError):
+            s.set_real([boolean], [1.0])
 
 
 @pytest.mark.parametrize("speeds", [(0.6, 1.4), (1.4, 0.6), (-0.6, 0.6), (0.8, 0.8), (-1.0, -0.3)])

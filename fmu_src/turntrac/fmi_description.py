@@ -106,7 +106,7 @@ def register_variables(slave, specs, pythonfmu):
                  "parameter": pythonfmu.Fmi2Causality.parameter}
     V = pythonfmu.Fmi2Variability
     kinds = {"Boolean": pythonfmu.Boolean, "Integer": pythonfmu.Integer, "Real": pythonfmu.Real}
-    slave._real_names = {}  # value reference -> attribute of each Real (FastRealAccess)
+    slave._real_names = {}  # value reference -> attribute of each Real input and output (FastRealAccess)
     for spec in specs:
         start = spec.start if spec.start is not None else {"Boolean": False, "Integer": 0}.get(spec.kind, 0.0)
         setattr(slave, spec.name, start)
@@ -119,16 +119,18 @@ def register_variables(slave, specs, pythonfmu):
         var = kinds[spec.kind](spec.name, causality=causality[spec.causality], description=spec.description,
                                variability=variability)
         slave.register_variable(var)
-        if spec.kind == "Real":
+        if spec.kind == "Real" and spec.causality != "parameter":
             slave._real_names[var.value_reference] = spec.name
 
 
 class FastRealAccess:
-    """``get_real``/``set_real`` for a pythonfmu slave whose Reals are plain instance attributes
-    registered by :func:`register_variables`: two dictionary lookups per value, where pythonfmu 0.7.0
-    calls a getter (or setter) closure and checks the type of each value (for 41 outputs: ~2 µs
-    instead of ~5 µs per getReal). Put it before ``Fmi2Slave`` among the bases. A value reference that
-    is not a Real goes to pythonfmu's method, which raises its TypeError."""
+    """``get_real``/``set_real`` for a pythonfmu slave whose Real inputs and outputs are plain instance
+    attributes registered by :func:`register_variables`: two dictionary lookups per value, where
+    pythonfmu 0.7.0 calls a getter (or setter) closure and checks the type of each value (for 41
+    outputs: ~2 µs instead of ~5 µs per getReal). Put it before ``Fmi2Slave`` among the bases. A call
+    that names a parameter (which a slave may keep behind a property) or a variable that is not a Real
+    goes to pythonfmu's method as a whole, which uses the variables' getters and setters, or raises
+    its TypeError."""
 
     def get_real(self, vrs):
         d, names = self.__dict__, self._real_names

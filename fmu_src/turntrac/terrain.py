@@ -96,16 +96,19 @@ class TerrainModel:
         outputs of :meth:`outputs`), lateral velocity w [m/s] and yaw rate [rad/s], with the belt speeds
         commanded. Sinkage (through F_T) and the motion resistance come from the same model as the
         steady outputs. Returns (per_crawler, (Fx, Fy, Mz), jacobian); see :mod:`turntrac.coupling`."""
+        slopes = None
         if self.thrust_law == coupling.IDEAL:
             def law(belt):
                 return lambda u_k: coupling.thrust_ideal(belt, u_k, self.k_ideal)
+            slopes = (-self.k_ideal, -self.k_ideal)  # dT/du of k (belt - u), exactly
         else:
             T_max = b * L * shear_strength(W / (2.0 * b * L), self.soil)
 
             def law(belt):
                 return lambda u_k: coupling.thrust_janosi(belt, u_k, T_max, L, self.K_shear, self.eps_speed)
         return coupling.ground_forces(res.v, w, yaw_rate, law(belt_left), law(belt_right), B, L, res.F_T_left,
-                                      res.F_T_right, res.R_left, res.R_right, self.eps_slide, self.eps_speed)
+                                      res.F_T_right, res.R_left, res.R_right, self.eps_slide, self.eps_speed,
+                                      slopes)
 
     def get_state(self):
         return None if self.cells is None else self.cells.to_dict()
