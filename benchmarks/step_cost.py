@@ -25,8 +25,9 @@ round are reported (wall clock; the machine is shared).
 
 Target: TerrainTrack / pass-through <= 3 at the default cell count (best rounds). The last line is
 ``step cost ratio: X.XX``. If the target is missed (or with ``--profile``), a step of the package
-itself (``turntrac.terrain.TerrainModel``, from fmu_src) is taken apart in a child process: the
-inclusive wall time per step of its main functions (soil_cells.py, steady.py, resistance.py), then
+itself (``turntrac.terrain.TerrainModel.step`` and ``.ground_forces``, from fmu_src) is taken apart in
+a child process: the inclusive wall time per step of its main functions (soil_cells.py, steady.py,
+resistance.py, terrain.py), then
 cProfile, for soil_state = true at the default cell count and for soil_state = false.
 FMU instances are freed and every temporary folder (build, extracted FMUs) is removed at the end.
 """
@@ -198,15 +199,15 @@ TIMED_SOIL_STATE = (
     "turntrac.terrain:TerrainModel.check", "turntrac.soil_cells:SoilCells.remap",
     "turntrac.soil_cells:SoilCells.advance", "turntrac.soil_cells:fresh_fields",
     "turntrac.terrain:TerrainModel.outputs", "turntrac.soil_cells:SoilCells.outputs",
-    "turntrac.soil_cells:SoilCells.distances", "turntrac.soil_cells:SoilCells._fill_trailing_end",
+    "turntrac.soil_cells:SoilCells._distances", "turntrac.soil_cells:SoilCells._fill_trailing_end",
     "turntrac.soil_cells:_power_law_integral", "turntrac.soil_cells:_crossing_area",
-    "turntrac.steady:turning_forces", "turntrac.sinkage:contact_time",
+    "turntrac.steady:turning_forces", "turntrac.sinkage:contact_time", "turntrac.terrain:TerrainModel.ground_forces",
 )
 TIMED_ALGEBRAIC = (
     "turntrac.steady:steady_turn", "turntrac.sinkage:crawler_sinkage",
     "turntrac.resistance:motion_resistance_local_sinkage", "turntrac.resistance:cap_onset",
     "turntrac.resistance:_consistent_profile", "turntrac.resistance:_consistent_integral",
-    "turntrac.resistance:_g_over_xm", "turntrac.steady:turning_forces",
+    "turntrac.resistance:_g_over_xm", "turntrac.steady:turning_forces", "turntrac.terrain:TerrainModel.ground_forces",
 )
 
 
@@ -255,8 +256,9 @@ def _instrument(names):
 
 
 def profile_worker(n_steps, n_cells):
-    """Child process: where the time of TerrainModel.step goes, on the package in fmu_src (the FMU's code):
-    inclusive wall time of its main functions, then cProfile."""
+    """Child process: where the time of TerrainModel.step and ground_forces (what the FMU's doStep asks of
+    the package) goes, on the package in fmu_src (the FMU's code): inclusive wall time of its main
+    functions, then cProfile."""
     import cProfile
     import pstats
 
@@ -264,19 +266,25 @@ def profile_worker(n_steps, n_cells):
     from turntrac import CONSISTENT, SoilParameters
     from turntrac.terrain import TerrainModel
 
-    rows = input_rows(False)
+    # (vehicle inputs v_left .. b, coupling inputs belt_left .. yaw_rate) of each row (INPUT_ORDER)
+    rows = [(tuple(r[:6]), tuple(r[6:])) for r in input_rows(False)]
+
+    def step(m, j):
+        """What the FMU's doStep asks of the package: the step, then the coupling forces."""
+        vehicle, coupling = rows[j % len(rows)]
+        m.ground_forces(m.step(H, *vehicle), *coupling, *vehicle[2:])
 
     def make(**kw):
         m = TerrainModel(SoilParameters(), CONSISTENT, 0.2, **kw)
-        m.start(*rows[0])
+        m.start(*rows[0][0])
         for j in range(200):  # warm-up
-            m.step(H, *rows[j % len(rows)])
+            step(m, j)
         return m
 
     def run(m, n):
         t0 = time.perf_counter()
         for j in range(n):
-            m.step(H, *rows[j % len(rows)])
+            step(m, j)
         return time.perf_counter() - t0
 
     for label, kw, names, n in ((f"soil_state = true, n_cells = {n_cells}", dict(n_cells=n_cells), TIMED_SOIL_STATE,
@@ -296,7 +304,7 @@ def profile_worker(n_steps, n_cells):
             acc = best_acc
         finally:
             restore()
-        print(f"TerrainModel.step, {label}: {plain:.1f} µs per step (package alone, best of 3 x {n} steps)")
+        print(f"TerrainModel.step + ground_forces, {label}: {plain:.1f} µs per step (package alone, best of 3 x {n} steps)")
         print(f"  inclusive wall time per step of its functions (best of 3 instrumented runs: {timed:.1f} µs/step; "
               f"nested entries are contained in the ones above them):")
         print(f"    {'function':<42} {'calls/step':>10} {'µs/step':>9} {'share':>7}")
