@@ -3,7 +3,7 @@
 from .xp import namespace
 
 
-def centrifugal_components(mass, v, omega, r_turn, S0, s0, reading):
+def centrifugal_components(mass, v, omega, r_turn, S0, s0, reading, xp=None):
     r"""Lateral and longitudinal components (F_cx, F_cy) of the centrifugal force [N].
 
     F_cx ≥ 0 points away from the turn centre (the lateral resistance must balance it); F_cy > 0
@@ -27,8 +27,10 @@ def centrifugal_components(mass, v, omega, r_turn, S0, s0, reading):
     s0 : float or ndarray
         Forward shift of the crawlers' poles [m] (only the consistent reading uses it).
     reading : Reading
+    xp : namespace, optional
+        The caller's :func:`turntrac.xp.namespace` of these values (saves finding it again).
     """
-    xp = namespace(mass, v, omega, r_turn, S0, s0)
+    xp = namespace(mass, v, omega, r_turn, S0, s0) if xp is None else xp
     if reading.centrifugal == "kinematic":
         return mass * xp.abs(omega * v), mass * omega * omega * (S0 + s0)
     if reading.centrifugal == "printed":

@@ -1,4 +1,7 @@
-"""Equilibrium of the turning vehicle, paper Eqs (11)-(13), SPEC §7."""
+"""Equilibrium of the turning vehicle, paper Eqs (11)-(13), SPEC §7.
+
+The optional ``xp`` is the caller's :func:`turntrac.xp.namespace` of the values.
+"""
 
 from .xp import namespace
 
@@ -13,7 +16,7 @@ def pole_shift(F_cx, F_T_inner, F_T_outer, direction):
     return direction * F_cx / (2.0 * (F_T_inner + F_T_outer))
 
 
-def resisting_moment(F_T_inner, F_T_outer, L, s0, turning, reading):
+def resisting_moment(F_T_inner, F_T_outer, L, s0, turning, reading, xp=None):
     r"""Resisting moment I of the lateral (pushing) resistance [N·m].
 
     * consistent ("wong"): about the shape centre, I = (F_T,i + F_T,o)(L²/4 - s0²) (Wong's M_r).
@@ -22,7 +25,7 @@ def resisting_moment(F_T_inner, F_T_outer, L, s0, turning, reading):
 
     ``turning`` is False on a straight line, where nothing slides sideways and I = 0.
     """
-    xp = namespace(F_T_inner, F_T_outer, L, s0, turning)
+    xp = namespace(F_T_inner, F_T_outer, L, s0, turning) if xp is None else xp
     total = F_T_inner + F_T_outer
     if reading.moment == "wong":
         I = total * (L * L / 4.0 - s0 * s0)

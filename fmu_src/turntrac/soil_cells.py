@@ -34,7 +34,7 @@ import numpy as np
 from .sinkage import _phi, kelvin_time
 from .xp import namespace
 
-#: Default number of cells per crawler (from the convergence study in tests/test_soil_cells.py: the
+#: Default number of cells per crawler (from the convergence study in tests/test_soil_state.py: the
 #: steady outputs are reproduced within 1e-4 relative at this count).
 N_CELLS = 200
 
@@ -66,25 +66,31 @@ def _power_law_integral(d, y, cap=math.inf):
     exponent of the next; intervals where a power law does not fit (y = 0 or d = 0 at an end, k <= -0.9)
     fall back to the trapezoid rule.
     """
+    m = y.shape[1]
     yc = np.minimum(y, cap) if cap < math.inf else y
-    D = d * yc
-    D0, D1, d0, d1 = D[:, :-1], D[:, 1:], d[:, :-1], d[:, 1:]
+    # both rows as one contiguous run of columns (cheaper numpy calls); the pair of columns across the rows,
+    # m - 1 and m, is not an interval: it gets k + 1 = 1 and no area
+    D, dr = (d * yc).ravel(), d.ravel()
     with np.errstate(divide="ignore", invalid="ignore"):
         # k + 1 = Δlog(d y)/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
-        log_d = np.log(d1 / d0)
-        k1 = np.log(D1 / D0)
+        log_d = np.log(dr[1:] / dr[:-1])
+        k1 = np.log(D[1:] / D[:-1])
         k1 /= log_d
-        k1[:, 0] = k1[:, 1]  # from d = 0, where y = 0: the exponent of the next interval
-        area = D1 - D0
+        k1[0], k1[m] = k1[1], k1[m + 1]  # from d = 0, where y = 0: the exponent of the next interval
+        k1[m - 1] = 1.0
+        area = D[1:] - D[:-1]
         area /= k1
         if not k1.min() > 0.1:  # somewhere k <= -0.9, or nan
-            area = np.where(k1 > 0.1, area, 0.5 * (yc[:, :-1] + yc[:, 1:]) * (d1 - d0))
+            ycr = yc.ravel()
+            area = np.where(k1 > 0.1, area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]))
+        area[m - 1] = 0.0
     if cap < math.inf:
-        below = y < cap
-        rows, cols = np.nonzero(below[:, 1:] != below[:, :-1])
-        for c, j in zip(rows.tolist(), cols.tolist()):  # a few intervals: split each at the crossing
-            area[c, j] = _crossing_area(d, y, c, j, cap)
-    return area.sum(axis=1)
+        below = (y < cap).ravel()
+        for i in np.flatnonzero(below[1:] != below[:-1]).tolist():  # a few intervals: split each at the crossing
+            if i != m - 1:
+                c, j = divmod(i, m)
+                area[i] = _crossing_area(d, y, c, j, cap)
+    return np.add.reduceat(area, (0, m))
 
 
 def _crossing_area(d, y, c, j, cap):
@@ -124,6 +130,7 @@ class SoilCells:
         self.psi = np.zeros(2)            # distance of cell 0 behind the leading end [m]
         self.lead = np.ones(2)            # +1: leading end at ξ = 0 (moving forward), -1: at ξ = L
         self._grid = None                 # (L, jΔξ, a buffer of distances) for _distances
+        self._buffers = None              # work arrays of the outputs (_work)
 
     @property
     def dxi(self):
@@ -132,6 +139,12 @@ class SoilCells:
     def distances(self):
         """Distances behind the leading end (2, N+2): 0, the cells, L."""
         return self._distances().copy()
+
+    def _work(self):
+        """Two work arrays (2, N+2) of the instance for the outputs (overwritten by the next call)."""
+        if self._buffers is None:
+            self._buffers = np.empty((2, 2, self.n + 2))
+        return self._buffers
 
     def _distances(self):
         """:meth:`distances` in a buffer of the instance (overwritten by the next call)."""
@@ -251,8 +264,17 @@ class SoilCells:
         R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
         if reading.resistance_speed == "crawler":
             s, t = f[SHEAR], f[AGE]
-            ta = t ** -soil.M1
-            tau = (((soil.E2 * s + soil.E4 * z) * ta + soil.E3 * z * t ** -soil.M2) + soil.E1) * s
+            # τ = (E1 + (E2 s + E4 z) t^-M1 + E3 z t^-M2) s, Eq (2), in two work buffers
+            tau, tb = self._work()
+            np.power(t, -soil.M2, out=tb)
+            tb *= z
+            tb *= soil.E3
+            np.multiply(s, soil.E2, out=tau)
+            tau += soil.E4 * z
+            tau *= t ** -soil.M1
+            tau += tb
+            tau += soil.E1
+            tau *= s
             cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
             R = [b * x if uc != 0.0 else 0.0
                  for x, uc in zip(_power_law_integral(self._distances(), tau, cap).tolist(), u)]
@@ -297,7 +319,7 @@ class SoilCells:
         other = SoilCells.__new__(SoilCells)
         other.n, other.L = self.n, self.L
         other.f, other.psi, other.lead = self.f.copy(), self.psi.copy(), self.lead.copy()
-        other._grid = None
+        other._grid = other._buffers = None
         return other
 
     @classmethod

@@ -222,14 +222,14 @@ def turning_forces(v_left, v_right, W, B, L, b, S0, soil, reading, mass, Z_left,
     (sinkage, m) and R_c (magnitude of the motion resistance, N). Plain floats give floats (fast, one
     operating point); arrays give arrays.
     """
-    xp = namespace(v_left, v_right, W, B, L, S0, Z_left, Z_right, R_left, R_right)
+    xp = namespace(v_left, v_right, W, B, L, S0, Z_left, Z_right, R_left, R_right, 0.0 if mass is None else mass)
     m = W / G if mass is None else xp.where(mass > 0.0, mass, W / G)
 
     # kinematics, Eqs (3)-(5)
     v = kinematics.vehicle_speed(v_left, v_right)
     omega = kinematics.yaw_rate(v_left, v_right, B)
-    r_turn = kinematics.turn_radius(v, omega)
-    left_inner = kinematics.left_is_inner(r_turn, omega)
+    r_turn = kinematics.turn_radius(v, omega, xp)
+    left_inner = kinematics.left_is_inner(r_turn, omega, xp)
     turning = omega != 0.0
     direction = xp.where(v < 0.0, -1.0, 1.0)
 
@@ -252,14 +252,14 @@ def turning_forces(v_left, v_right, W, B, L, b, S0, soil, reading, mass, Z_left,
     R_o_s = xp.where(left_inner, R_right_s, R_left_s)
 
     # centrifugal components and pole shift, Eqs (9)-(10) and row 2 of Eq (11)
-    F_cx, _ = centrifugal_components(m, v, omega, r_turn, S0, 0.0, reading)
+    F_cx, _ = centrifugal_components(m, v, omega, r_turn, S0, 0.0, reading, xp)
     s0_free = pole_shift(F_cx, F_T_i, F_T_o, direction)
     lateral_feasible = xp.abs(s0_free) <= L / 2.0
     s0 = xp.clip(s0_free, -L / 2.0, L / 2.0) + 0.0  # + 0.0: no negative zero when straight
-    _, F_cy = centrifugal_components(m, v, omega, r_turn, S0, s0, reading)
+    _, F_cy = centrifugal_components(m, v, omega, r_turn, S0, s0, reading, xp)
 
     # moment and tractions, rows 1 and 3 of Eq (11), Eqs (12)-(13)
-    M_r = resisting_moment(F_T_i, F_T_o, L, s0, turning, reading)
+    M_r = resisting_moment(F_T_i, F_T_o, L, s0, turning, reading, xp)
     F_i, F_o = crawler_tractions(F_cy, R_i_s, R_o_s, M_r, F_cx, S0, B, direction, reading)
     F_left = xp.where(left_inner, F_i, F_o)
     F_right = xp.where(left_inner, F_o, F_i)
@@ -270,7 +270,7 @@ def turning_forces(v_left, v_right, W, B, L, b, S0, soil, reading, mass, Z_left,
     traction_feasible = xp.logical_and(xp.abs(F_left) <= F_available, xp.abs(F_right) <= F_available)
 
     return SteadyTurn(
-        v=v, omega=omega, r_turn=r_turn, curvature=kinematics.curvature(v, omega),
+        v=v, omega=omega, r_turn=r_turn, curvature=kinematics.curvature(v, omega, xp),
         left_inner=left_inner, p=p, t_left=t_left, t_right=t_right, Z_left=Z_left, Z_right=Z_right,
         rut_left=rut_left, rut_right=rut_right,
         F_T_left=F_T_left, F_T_right=F_T_right, R_left=R_left, R_right=R_right, F_cx=F_cx, F_cy=F_cy,
