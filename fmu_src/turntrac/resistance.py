@@ -37,10 +37,11 @@ def shear_strength(pressure, soil):
     return soil.c + pressure * namespace(soil.phi).tan(soil.phi)
 
 
-def shear_stress(s, t, z, soil):
+def shear_stress(s, t, z, soil, out=None):
     r"""Compression-shear coupling law, paper Eq (2) [Pa].
 
     .. math:: \tau = E_1 s + E_2 t^{-M_1} s^2 + (E_3 t^{-M_2} + E_4 t^{-M_1})\,s z
+              = \big(E_1 + (E_2 s + E_4 z)\,t^{-M_1} + E_3 z\,t^{-M_2}\big)\,s
 
     Parameters
     ----------
@@ -51,11 +52,26 @@ def shear_stress(s, t, z, soil):
     z : float or ndarray
         Sinkage [m].
     soil : SoilParameters
+    out : (ndarray, ndarray), optional
+        Two work arrays of the broadcast shape (the soil cells reuse theirs every step); τ is returned in
+        the first. Without them τ is a new array (0-d for scalars).
     """
     s = np.asarray(s, dtype=float)
     t = np.asarray(t, dtype=float)
-    ta = t ** (-soil.M1)
-    return soil.E1 * s + soil.E2 * ta * s * s + (soil.E3 * t ** (-soil.M2) + soil.E4 * ta) * s * z
+    if out is None:
+        shape = np.broadcast_shapes(s.shape, t.shape, np.shape(z))
+        out = (np.empty(shape), np.empty(shape))
+    tau, tb = out
+    np.power(t, -soil.M2, out=tb)
+    tb *= z
+    tb *= soil.E3
+    np.multiply(s, soil.E2, out=tau)
+    tau += soil.E4 * z
+    tau *= t ** -soil.M1
+    tau += tb
+    tau += soil.E1
+    tau *= s
+    return tau
 
 
 def motion_resistance_constant_sinkage(b, L, u, Z, soil):

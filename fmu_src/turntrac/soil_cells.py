@@ -31,6 +31,7 @@ import math
 
 import numpy as np
 
+from .resistance import shear_stress
 from .sinkage import _phi, kelvin_time
 from .xp import namespace
 
@@ -263,18 +264,7 @@ class SoilCells:
         Z = mean if reading.sinkage == "mean" else f[Q, :, -1].tolist()
         R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
         if reading.resistance_speed == "crawler":
-            s, t = f[SHEAR], f[AGE]
-            # τ = (E1 + (E2 s + E4 z) t^-M1 + E3 z t^-M2) s, Eq (2), in two work buffers
-            tau, tb = self._work()
-            np.power(t, -soil.M2, out=tb)
-            tb *= z
-            tb *= soil.E3
-            np.multiply(s, soil.E2, out=tau)
-            tau += soil.E4 * z
-            tau *= t ** -soil.M1
-            tau += tb
-            tau += soil.E1
-            tau *= s
+            tau = shear_stress(f[SHEAR], f[AGE], z, soil, out=self._work())  # Eq (2)
             cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
             R = [b * x if uc != 0.0 else 0.0
                  for x, uc in zip(_power_law_integral(self._distances(), tau, cap).tolist(), u)]
