@@ -38,13 +38,19 @@ def steps(segments, stop_time):
 
 
 def signals(time, v_left, v_right, **vehicle):
-    """fmpy input table of the crawler speeds; W, B, L, b constant (base case unless given)."""
+    """fmpy input table of the crawler speeds; W, B, L, b constant (base case unless given).
+
+    The coupling inputs (SPEC §11) are those of a vehicle that follows its belts exactly: belt speeds
+    equal to the crawler speeds, no lateral velocity, the yaw rate of the speeds, (v_right - v_left)/B.
+    fmpy then has a value for every input (it warns of each input missing from the table)."""
     vehicle = {k: vehicle.get(k, BASE_CASE[k]) for k in ("W", "B", "L", "b")}
-    names = ["time", "v_left", "v_right", *vehicle]
+    names = ["time", "v_left", "v_right", *vehicle, "belt_left", "belt_right", "w", "yaw_rate"]
     table = np.zeros(len(time), dtype=[(n, np.float64) for n in names])
     table["time"], table["v_left"], table["v_right"] = time, v_left, v_right
     for name, value in vehicle.items():
         table[name] = value
+    table["belt_left"], table["belt_right"] = v_left, v_right
+    table["yaw_rate"] = (table["v_right"] - table["v_left"]) / table["B"]
     return table
 
 
