@@ -30,7 +30,7 @@ with private_package("turntrac"):
     from turntrac.fmi_description import (FastRealAccess, VariableSpec, complete_model_description,
                                           register_variables)
     from turntrac.units import G
-    from turntrac.validation import check_range
+    from turntrac.validation import RangeTable, check_range, check_ranges
     from turntrac import coupling, vehicle
 
 _BIG = 1e12  # bound of the force inputs [N, N.m] and of their derivatives
@@ -110,21 +110,19 @@ _GROUND = ("thrust_left", "thrust_right", "dthrust_left", "dthrust_right", "R_le
 _STATE = ("u", "w", "omega", "X", "Y", "psi")
 _POSITIVE = ("W", "B", "L", "max_step", "eps_slide", "eps_speed")  # parameters whose lower bound 0 is excluded
 _UNIT = {s.name: s.unit for s in VARIABLES}
-#: (name, lo, hi, lo_open, unit) of every parameter and (name, lo, hi, unit) of every ground input, for
-#: their range checks. (Plain loops: a comprehension here would look its names up in the module's globals,
-#: which in pythonfmu's second run of this file may be another build's; see the end of the file.)
+#: Range-check rows (validation.RangeTable) of every parameter and of every ground input. (Plain loops: a
+#: comprehension here would look its names up in the module's globals, which in pythonfmu's second run of
+#: this file may be another build's; see the end of the file.)
 _PARAMETER_CHECKS, _GROUND_CHECKS = [], []
 for _s in VARIABLES:
     if _s.causality == "parameter":
-        _PARAMETER_CHECKS.append((_s.name, _s.min, _s.max, _s.name in _POSITIVE, _s.unit))
+        _PARAMETER_CHECKS.append((_s.name, _s.min, _s.max, _s.name in _POSITIVE, False, _s.unit))
     elif _s.causality == "input":
-        _GROUND_CHECKS.append((_s.name, _s.min, _s.max, _s.unit))
-_PARAMETER_CHECKS, _GROUND_CHECKS = tuple(_PARAMETER_CHECKS), tuple(_GROUND_CHECKS)
+        _GROUND_CHECKS.append((_s.name, _s.min, _s.max, False, False, _s.unit))
+_PARAMETER_CHECKS, _GROUND_CHECKS = RangeTable(_PARAMETER_CHECKS), RangeTable(_GROUND_CHECKS)
 assert tuple(c[0] for c in _GROUND_CHECKS) == _GROUND
-_GROUND_LO = tuple(c[1] for c in _GROUND_CHECKS)
-_GROUND_HI = tuple(c[2] for c in _GROUND_CHECKS)
+_PARAMETER_NAMES = tuple(c[0] for c in _PARAMETER_CHECKS)
 _ground_inputs = operator.attrgetter(*_GROUND)  # slave -> the tuple of its ground inputs
-_le = operator.le
 _state = operator.attrgetter(*_STATE)
 _INF = math.inf
 _isfinite = math.isfinite
@@ -172,8 +170,7 @@ class VehicleDynamics(FastRealAccess, Fmi2Slave):
     def _parameters(self):
         """(m, I_G, B, S0, L, eps_slide, eps_speed, n_sub, max_step) after checking every parameter's
         range; kept until a parameter is written again (then checked again at the next doStep)."""
-        for name, lo, hi, lo_open, unit in _PARAMETER_CHECKS:
-            check_range(name, float(getattr(self, name)), lo, hi, lo_open=lo_open, unit=unit)
+        check_ranges(_PARAMETER_CHECKS, tuple(float(getattr(self, name)) for name in _PARAMETER_NAMES))
         W, B, L, S0 = float(self.W), float(self.B), float(self.L), float(self.S0)
         if abs(S0) > L / 2:
             raise InputRangeError(f"S0 = {S0!r} m is outside its valid range [-L/2, L/2] = [{-L / 2:g}, {L / 2:g}] m")
@@ -232,10 +229,7 @@ class VehicleDynamics(FastRealAccess, Fmi2Slave):
                 check_range("current communication point", float(current_time), unit="s")
             if not 0.0 < step_size <= max_step:
                 check_range("step size", float(step_size), 0.0, max_step, lo_open=True, unit="s")
-            g = _ground_inputs(self)
-            if not (all(map(_le, _GROUND_LO, g)) and all(map(_le, g, _GROUND_HI))):  # also NaN (finite bounds)
-                for value, (name, lo, hi, unit) in zip(g, _GROUND_CHECKS):  # the first one refused
-                    check_range(name, float(value), lo, hi, unit=unit)
+            g = check_ranges(_GROUND_CHECKS, _ground_inputs(self))
             if not self._ok:
                 self.exit_initialization_mode()
                 if not self._ok:
@@ -287,7 +281,7 @@ class VehicleDynamics(FastRealAccess, Fmi2Slave):
         self._ok = False  # (writing the parameters above marked them to be checked again)
 
 
-for _name, *_ in _PARAMETER_CHECKS:
+for _name in _PARAMETER_NAMES:
     setattr(VehicleDynamics, _name, _parameter_property(_name))
 
 

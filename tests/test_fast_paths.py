@@ -11,13 +11,14 @@ import pytest
 from pythonfmu import Fmi2Slave
 
 from turntrac import CONSISTENT, SoilParameters
-from turntrac.parameters import VEHICLE_RANGES, check_vehicle
+from turntrac.parameters import COUPLING_RANGES, SOIL_RANGES, VEHICLE_RANGES, check_vehicle
 from turntrac.soil_cells import AGE, SHEAR, ZK, SoilCells, fresh_fields
 from turntrac.sinkage import ground_pressure, kelvin_time
 from turntrac.steady import turning_forces
-from turntrac.validation import InputRangeError, check_range, check_ranges, range_table
+from turntrac.validation import InputRangeError, RangeTable, check_range, check_ranges, range_table
 
-ROWS = range_table(VEHICLE_RANGES)
+# every kind of bound: closed, open, infinite (the vehicle inputs, the soil and coupling parameters)
+ROWS = range_table(VEHICLE_RANGES) + range_table(SOIL_RANGES) + range_table(COUPLING_RANGES)
 
 
 def _message(fn):
@@ -42,7 +43,7 @@ def test_check_ranges_accepts_and_refuses_exactly_what_check_range_does(row):
     name, lo, hi, lo_open, hi_open, unit = row
     for x in _probes(lo, hi, lo_open, hi_open):
         expected = _message(lambda: check_range(name, x, lo, hi, lo_open, hi_open, unit))
-        got = _message(lambda: check_ranges((row,), (x,)))
+        got = _message(lambda: check_ranges(RangeTable([row]), (x,)))
         assert got == expected, (name, x)
 
 

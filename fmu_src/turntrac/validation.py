@@ -1,6 +1,7 @@
 """Range checks that refuse bad input with a message naming the variable, its value and its range."""
 
 import math
+from operator import le as _le
 
 import numpy as np
 
@@ -37,19 +38,33 @@ def check_range(name, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=F
     return value
 
 
+class RangeTable(tuple):
+    """Rows (name, lo, hi, lo_open, hi_open, unit) for :func:`check_ranges`, with their bounds as closed
+    float bounds in ``lo`` and ``hi``: an open bound, and an infinite one (always open), moved to the next
+    float inwards, so that x > lo is x >= lo' for every float x."""
+
+    def __new__(cls, rows):
+        self = super().__new__(cls, (tuple(row) for row in rows))
+        self.lo = tuple(math.nextafter(lo, math.inf) if lo_open or lo == -math.inf else lo
+                        for _, lo, _, lo_open, _, _ in self)
+        self.hi = tuple(math.nextafter(hi, -math.inf) if hi_open or hi == math.inf else hi
+                        for _, _, hi, _, hi_open, _ in self)
+        return self
+
+
 def range_table(ranges, names=None):
-    """Rows (name, lo, hi, lo_open, hi_open, unit) for :func:`check_ranges` from a dict of
-    name -> (lo, hi, lo_open, hi_open, unit, ...) such as ``parameters.VEHICLE_RANGES``."""
-    return tuple((n, *ranges[n][:5]) for n in (ranges if names is None else names))
+    """The :class:`RangeTable` of ``names`` (default: all) from a dict of name -> (lo, hi, lo_open,
+    hi_open, unit, ...) such as ``parameters.VEHICLE_RANGES``."""
+    return RangeTable((n, *ranges[n][:5]) for n in (ranges if names is None else names))
 
 
 def check_ranges(table, values):
-    """:func:`check_range` of each float of ``values`` against its row of ``table`` (from
-    :func:`range_table`), in one pass: the comparisons are made inline and only a value that fails
-    them goes through :func:`check_range`, which raises with the message (NaN fails every comparison;
-    an infinite bound is open, so ±inf fails too)."""
+    """:func:`check_range` of each float of ``values`` against its row of ``table`` (a
+    :class:`RangeTable`), for one operating point: two C-level passes of <= against the closed bounds
+    (NaN fails every comparison), and only when one fails :func:`check_range` row by row, which raises
+    with the message of the first value refused."""
+    if all(map(_le, table.lo, values)) and all(map(_le, values, table.hi)):
+        return values
     for (name, lo, hi, lo_open, hi_open, unit), x in zip(table, values):
-        if not ((x > lo if lo_open or lo == -math.inf else x >= lo) and
-                (x < hi if hi_open or hi == math.inf else x <= hi)):
-            check_range(name, float(x), lo, hi, lo_open, hi_open, unit)
+        check_range(name, float(x), lo, hi, lo_open, hi_open, unit)
     return values
