@@ -314,30 +314,18 @@ class CoSimulation:
                               ((plan[name],) if plan[name] is not None else ()) if seidel else
                               (exchanges if j == len(order) - 1 else ()))
                              for j, name in enumerate(order))
-            h, failure, warning, take = self.step, _failure, _WARNING, np.take
+            h, exchange, record = self.step, self._exchange, self._record
             for k in _progress(range(n_steps), n_steps, progress, "co-simulation"):
                 t = start_time + k * h
                 if driver is not None:  # set inputs: the commands at t
                     drive(driver(t), t)
                 for inst, do_step, component, after in stepping:  # step and exchange
                     status = do_step(component, t, h, 1)
-                    if status > warning:
-                        raise failure(inst, "doStep", status, t)
-                    for source, get, src_component, src_vrs, src_n, values, src_address, sets in after:
-                        status = get(src_component, src_vrs, src_n, src_address)
-                        if status > warning:
-                            raise failure(source, "getReal", status, t)
-                        for target, set_real, tgt_component, tgt_vrs, tgt_n, tgt_address, gather in sets:
-                            if gather is not None:
-                                take(values, gather[0], out=gather[1])
-                            status = set_real(tgt_component, tgt_vrs, tgt_n, tgt_address)
-                            if status > warning:
-                                raise failure(target, "setReal", status, t)
-                row = k + 1  # record
-                for inst, get, component, vrs, n, base, stride in rec:
-                    status = get(component, vrs, n, base + row * stride)
-                    if status > warning:
-                        raise failure(inst, "getReal", status, start_time + row * h)
+                    if status > _WARNING:
+                        raise _failure(inst, "doStep", status, t)
+                    for entry in after:
+                        exchange(entry, t)
+                record(rec, k + 1, start_time + (k + 1) * h)
         finally:
             for inst in instances.values():
                 inst.close()
