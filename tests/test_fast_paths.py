@@ -104,7 +104,10 @@ def _reference_advance(cells, dt, u, sigma, soil, reading):
     zk_eq = sigma / soil.E2_tilde
     for c in (0, 1):
         for j in range(n + 1):
-            f[ZK, c, j] = zk_eq + (f[ZK, c, j] - zk_eq) * math.exp(-dt / T)
+            # zk_eq + (zk - zk_eq) e^(-dt/T), written as zk e^(-dt/T) + zk_eq (1 - e^(-dt/T)): the first
+            # form loses about 5e-11 relative to cancellation in the young cells near the leading end,
+            # where zk << zk_eq (against 50-digit decimal arithmetic: 5e-11 and 1e-16)
+            f[ZK, c, j] = f[ZK, c, j] * math.exp(-dt / T) + zk_eq * -math.expm1(-dt / T)
             f[AGE, c, j] += dt
     for c in (0, 1):
         if u[c] == 0.0:

@@ -54,7 +54,7 @@ def fresh_fields(age, speed, sigma, soil, T):
     return zk, age, speed * age, q
 
 
-def _power_law_integral(d, y, cap=math.inf):
+def _power_law_integral(d, y, cap=math.inf, work=None):
     """∫ min(y, cap) dd along axis 1 of ``d`` and ``y`` (2, M), with y interpolated by a power law y ∝ d^k
     in each interval.
 
@@ -66,28 +66,39 @@ def _power_law_integral(d, y, cap=math.inf):
     interpolant crosses (:func:`_crossing_area`). The first interval (from d = 0, where y = 0) takes the
     exponent of the next; intervals where a power law does not fit (y = 0 or d = 0 at an end, k <= -0.9)
     fall back to the trapezoid rule.
+
+    ``work`` is an optional (2, 2M) work array; when ``d`` is already its first row (as the soil cells
+    arrange, :meth:`SoilCells._distances`) it is not copied.
     """
     m = y.shape[1]
-    yc = np.minimum(y, cap) if cap < math.inf else y
-    # both rows as one contiguous run of columns (cheaper numpy calls); the pair of columns across the rows,
-    # m - 1 and m, is not an interval: it gets k + 1 = 1 and no area
-    D, dr = (d * yc).ravel(), d.ravel()
+    # row 0: d, row 1: D = d·min(y, cap), both crawlers as one contiguous run of columns (fewer numpy
+    # calls); the pair of columns across the crawlers, m - 1 and m, is not an interval: it gets no area
+    X = np.empty((2, 2 * m)) if work is None else work
+    Xd, XD = X[0].reshape(2, m), X[1].reshape(2, m)
+    if not np.shares_memory(Xd, d):
+        Xd[...] = d
+    if cap < math.inf:
+        np.minimum(y, cap, out=XD)
+        XD *= d
+    else:
+        np.multiply(y, d, out=XD)
     with np.errstate(divide="ignore", invalid="ignore"):
-        # k + 1 = Δlog(d y)/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
-        log_d = np.log(dr[1:] / dr[:-1])
-        k1 = np.log(D[1:] / D[:-1])
-        k1 /= log_d
+        # k + 1 = Δlog D/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
+        lg = np.log(X)
+        dlg = lg[:, 1:] - lg[:, :-1]
+        k1 = dlg[1] / dlg[0]
         k1[0], k1[m] = k1[1], k1[m + 1]  # from d = 0, where y = 0: the exponent of the next interval
         k1[m - 1] = 1.0
+        D = X[1]
         area = D[1:] - D[:-1]
         area /= k1
         if not k1.min() > 0.1:  # somewhere k <= -0.9, or nan
-            ycr = yc.ravel()
+            dr, ycr = X[0], np.minimum(y, cap).ravel()
             area = np.where(k1 > 0.1, area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]))
         area[m - 1] = 0.0
     if cap < math.inf:
         below = (y < cap).ravel()
-        for i in np.flatnonzero(below[1:] != below[:-1]).tolist():  # a few intervals: split each at the crossing
+        for i in (below[1:] != below[:-1]).nonzero()[0].tolist():  # a few intervals: split each at the crossing
             if i != m - 1:
                 c, j = divmod(i, m)
                 area[i] = _crossing_area(d, y, c, j, cap)
@@ -130,8 +141,9 @@ class SoilCells:
         self.f = np.zeros((4, 2, n + 2))  # [ZK, AGE, SHEAR, Q] x crawler x (leading end, cells, trailing end)
         self.psi = np.zeros(2)            # distance of cell 0 behind the leading end [m]
         self.lead = np.ones(2)            # +1: leading end at ξ = 0 (moving forward), -1: at ξ = L
-        self._grid = None                 # (L, jΔξ, a buffer of distances) for _distances
+        self._grid = None                 # (L, jΔξ, the quadrature's work array, distances in its row 0)
         self._buffers = None              # work arrays of the outputs (_work)
+        self._inc = np.zeros((2, 2, 1))   # increments of age and shear over a step (advance)
 
     @property
     def dxi(self):
@@ -148,14 +160,21 @@ class SoilCells:
         return self._buffers
 
     def _distances(self):
-        """:meth:`distances` in a buffer of the instance (overwritten by the next call)."""
+        """:meth:`distances` in a buffer of the instance (row 0 of the work array of
+        :func:`_power_law_integral`; overwritten by the next call)."""
         if self._grid is None or self._grid[0] != self.L:
-            d = np.zeros((2, self.n + 2))
+            work = np.zeros((2, 2 * (self.n + 2)))
+            d = work[0].reshape(2, self.n + 2)
             d[:, -1] = self.L
-            self._grid = (self.L, np.arange(self.n) * self.dxi, d)
-        _, grid, d = self._grid
+            self._grid = (self.L, np.arange(self.n) * self.dxi, work)
+        _, grid, work = self._grid
+        d = work[0].reshape(2, self.n + 2)
         np.add(self.psi[:, None], grid, out=d[:, 1:-1])
         return d
+
+    def _quadrature_work(self):
+        """The work array of :func:`_power_law_integral`, whose row 0 holds :meth:`_distances`."""
+        return self._grid[2]
 
     def positions(self):
         """Cell positions ξ from the front end (2, N) and their fields (4, 2, N), in the order of ξ."""
@@ -203,14 +222,20 @@ class SoilCells:
         zk = f[ZK]  # whole rows (contiguous); the trailing-end column is refilled before it is read
         if reading.sinkage == "time_integral":
             f[Q] += (sigma / soil.E1_tilde + zk_eq) * dt + (zk - zk_eq) * (-T * math.expm1(-dt / T))
-        zk -= zk_eq  # exact Kelvin creep (Eq 1) for a load held over dt: zk_eq + (zk - zk_eq) e^(-dt/T)
+        # exact Kelvin creep (Eq 1) for a load held over dt: zk_eq + (zk - zk_eq) e^(-dt/T)
         zk *= decay
-        zk += zk_eq
-        f[AGE] += dt
+        zk += zk_eq * -math.expm1(-dt / T)
+        # age + dt, shear + |u| dt (whole rows: the leading-end column is reset below for a moving crawler,
+        # the trailing-end column refilled before it is read; a crawler at rest is not sheared)
+        uf = float(u[0]), float(u[1])
+        inc = self._inc
+        inc[0, 0, 0] = inc[0, 1, 0] = dt
+        inc[1, 0, 0], inc[1, 1, 0] = abs(uf[0]) * dt, abs(uf[1]) * dt
+        f[AGE:SHEAR + 1] += inc
         dxi, n = self.dxi, self.n
         psi, lead = self.psi, self.lead
         for c in (0, 1):
-            uc = float(u[c])
+            uc = uf[c]
             if uc == 0.0:
                 continue  # at rest: the cells creep in place
             speed = abs(uc)
@@ -220,7 +245,6 @@ class SoilCells:
                 cells[:] = cells[:, ::-1].copy()
                 psi[c] = dxi - psi[c]
                 lead[c] = direction
-            cells[SHEAR] += speed * dt
             f[:, c, 0] = 0.0  # the soil at the leading end of a moving crawler is fresh
             moved = float(psi[c]) + speed * dt
             k = math.floor(moved / dxi)
@@ -267,7 +291,7 @@ class SoilCells:
             tau = shear_stress(f[SHEAR], f[AGE], z, soil, out=self._work())  # Eq (2)
             cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
             R = [b * x if uc != 0.0 else 0.0
-                 for x, uc in zip(_power_law_integral(self._distances(), tau, cap).tolist(), u)]
+                 for x, uc in zip(_power_law_integral(self._distances(), tau, cap, self._quadrature_work()).tolist(), u)]
         return Z, mean, rut, R
 
     def _fill_trailing_end(self, fields=Q + 1):
@@ -310,6 +334,7 @@ class SoilCells:
         other.n, other.L = self.n, self.L
         other.f, other.psi, other.lead = self.f.copy(), self.psi.copy(), self.lead.copy()
         other._grid = other._buffers = None
+        other._inc = np.zeros((2, 2, 1))
         return other
 
     @classmethod
