@@ -67,16 +67,18 @@ def _power_law_integral(d, y, cap=math.inf, work=None):
     exponent of the next; intervals where a power law does not fit (y = 0 or d = 0 at an end, k <= -0.9)
     fall back to the trapezoid rule.
 
-    ``work`` is an optional (2, 2M) work array; when ``d`` is already its first row (as the soil cells
-    arrange, :meth:`SoilCells._distances`) it is not copied.
+    ``work`` is an optional (2, 2M) work array whose row 0 already holds ``d`` (the soil cells keep their
+    distances there, :meth:`SoilCells._distances`); without it ``d`` is copied into a new one.
     """
     m = y.shape[1]
     # row 0: d, row 1: D = d·min(y, cap), both crawlers as one contiguous run of columns (fewer numpy
     # calls); the pair of columns across the crawlers, m - 1 and m, is not an interval: it gets no area
-    X = np.empty((2, 2 * m)) if work is None else work
-    Xd, XD = X[0].reshape(2, m), X[1].reshape(2, m)
-    if not np.shares_memory(Xd, d):
-        Xd[...] = d
+    if work is None:
+        X = np.empty((2, 2 * m))
+        X[0].reshape(2, m)[...] = d
+    else:
+        X = work
+    XD = X[1].reshape(2, m)
     if cap < math.inf:
         np.minimum(y, cap, out=XD)
         XD *= d
@@ -172,10 +174,6 @@ class SoilCells:
         np.add(self.psi[:, None], grid, out=d[:, 1:-1])
         return d
 
-    def _quadrature_work(self):
-        """The work array of :func:`_power_law_integral`, whose row 0 holds :meth:`_distances`."""
-        return self._grid[2]
-
     def positions(self):
         """Cell positions ξ from the front end (2, N) and their fields (4, 2, N), in the order of ξ."""
         d = self.distances()[:, 1:-1]
@@ -222,7 +220,8 @@ class SoilCells:
         zk = f[ZK]  # whole rows (contiguous); the trailing-end column is refilled before it is read
         if reading.sinkage == "time_integral":
             f[Q] += (sigma / soil.E1_tilde + zk_eq) * dt + (zk - zk_eq) * (-T * math.expm1(-dt / T))
-        # exact Kelvin creep (Eq 1) for a load held over dt: zk_eq + (zk - zk_eq) e^(-dt/T)
+        # exact Kelvin creep (Eq 1) for a load held over dt, zk_eq + (zk - zk_eq) e^(-dt/T), written as
+        # zk e^(-dt/T) + zk_eq (1 - e^(-dt/T)): no cancellation in the young cells, where zk << zk_eq
         zk *= decay
         zk += zk_eq * -math.expm1(-dt / T)
         # age + dt, shear + |u| dt (whole rows: the leading-end column is reset below for a moving crawler,
@@ -290,8 +289,9 @@ class SoilCells:
         if reading.resistance_speed == "crawler":
             tau = shear_stress(f[SHEAR], f[AGE], z, soil, out=self._work())  # Eq (2)
             cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
+            d = self._distances()  # row 0 of the quadrature's work array, self._grid[2]
             R = [b * x if uc != 0.0 else 0.0
-                 for x, uc in zip(_power_law_integral(self._distances(), tau, cap, self._quadrature_work()).tolist(), u)]
+                 for x, uc in zip(_power_law_integral(d, tau, cap, self._grid[2]).tolist(), u)]
         return Z, mean, rut, R
 
     def _fill_trailing_end(self, fields=Q + 1):
@@ -334,7 +334,7 @@ class SoilCells:
         other.n, other.L = self.n, self.L
         other.f, other.psi, other.lead = self.f.copy(), self.psi.copy(), self.lead.copy()
         other._grid = other._buffers = None
-        other._inc = np.zeros((2, 2, 1))
+        other._inc = self._inc  # scratch, overwritten before each use: a copy per step need not allocate it
         return other
 
     @classmethod
