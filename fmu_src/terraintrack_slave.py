@@ -172,6 +172,8 @@ _REAL_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Real")
 _BOOLEAN_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Boolean")
 _ALL_REAL_OUTPUTS = _REAL_OUTPUTS + _COUPLING_OUTPUTS  # in the order _publish computes them
 _COUPLING_TABLE = range_table(VEHICLE_RANGES, _COUPLING_INPUTS)
+_STEP_TABLE = range_table(VEHICLE_RANGES, _INPUTS + _COUPLING_INPUTS)
+_GET_STEP_INPUTS = attrgetter(*_INPUTS, *_COUPLING_INPUTS)
 _GET_INPUTS, _GET_COUPLING_INPUTS = attrgetter(*_INPUTS), attrgetter(*_COUPLING_INPUTS)
 _GET_REAL_OUTPUTS, _GET_BOOLEAN_OUTPUTS = attrgetter(*_REAL_OUTPUTS), attrgetter(*_BOOLEAN_OUTPUTS)
 _N_CELLS_RANGE = next((s.min, s.max) for s in VARIABLES if s.name == "n_cells")
@@ -311,14 +313,15 @@ class TerrainTrack(FastRealAccess, Fmi2Slave):
             if self._model is None:  # not started: the initial inputs or parameters were refused
                 self._start()
                 return True
-            inputs = self._inputs()
-            coupling = self._coupling_inputs()  # checked before the soil state moves
+            # every input checked in one pass, before the soil state moves
+            values = check_ranges(_STEP_TABLE, tuple(map(float, _GET_STEP_INPUTS(self))))
+            inputs, coupling = values[:6], values[6:]
             model = self._model
-            saved = None if model.cells is None else model.cells.copy()
+            model.checkpoint()
             try:
-                self._publish(model, model.step(step_size, *inputs), inputs, coupling)
+                self._publish(model, model.step(step_size, *inputs, checked=True), inputs, coupling)
             except Exception:
-                model.cells = saved  # the state as before the step
+                model.rollback()  # the state as before the step
                 raise
         except (InputRangeError, ValueError) as err:
             return self._refused(err)

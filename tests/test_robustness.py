@@ -372,8 +372,8 @@ def test_terrain_unexpected_exception_in_a_step_is_a_discard_and_the_state_is_ro
     TerrainModel = _slave_module("terraintrack_slave").TerrainModel
     real_step = TerrainModel.step
 
-    def broken(self, *args):
-        real_step(self, *args)  # the soil state moves, then the model fails
+    def broken(self, *args, **kwargs):
+        real_step(self, *args, **kwargs)  # the soil state moves, then the model fails
         raise RuntimeError("boom")
 
     changed = {"v_left": 0.0, "v_right": 0.0, "W": 2.5e5}  # a stop under more load: the soil creeps

@@ -52,23 +52,26 @@ def shear_stress(s, t, z, soil, out=None):
     z : float or ndarray
         Sinkage [m].
     soil : SoilParameters
-    out : (ndarray, ndarray), optional
-        Two work arrays of the broadcast shape (the soil cells reuse theirs every step); τ is returned in
-        the first. Without them τ is a new array (0-d for scalars).
+    out : (ndarray, ndarray, ndarray), optional
+        Three work arrays of the broadcast shape (the soil cells reuse theirs every step); τ is returned
+        in the first. Without them τ is a new array (0-d for scalars).
     """
-    s = np.asarray(s, dtype=float)
-    t = np.asarray(t, dtype=float)
     if out is None:
+        s = np.asarray(s, dtype=float)
+        t = np.asarray(t, dtype=float)
         shape = np.broadcast_shapes(s.shape, t.shape, np.shape(z))
-        out = (np.empty(shape), np.empty(shape))
-    tau, tb = out
-    np.power(t, -soil.M2, out=tb)
-    tb *= z
+        out = (np.empty(shape), np.empty(shape), np.empty(shape))
+    tau, tb, tc = out
+    # τ = s (E1 + E2 t^-M1 s + z (E4 t^-M1 + E3 t^-M2)): eleven calls into numpy and no temporary array
+    np.power(t, -soil.M2, tb)
     tb *= soil.E3
-    np.multiply(s, soil.E2, out=tau)
-    tau += soil.E4 * z
-    tau *= t ** -soil.M1
-    tau += tb
+    np.power(t, -soil.M1, tau)
+    np.multiply(tau, soil.E4, tc)
+    tc += tb
+    tc *= z
+    tau *= s
+    tau *= soil.E2
+    tau += tc
     tau += soil.E1
     tau *= s
     return tau

@@ -54,65 +54,80 @@ def fresh_fields(age, speed, sigma, soil, T):
     return zk, age, speed * age, q
 
 
-def _power_law_integral(d, y, cap=math.inf, work=None):
-    """∫ min(y, cap) dd along axis 1 of ``d`` and ``y`` (2, M), with y interpolated by a power law y ∝ d^k
-    in each interval.
+class _PowerLawQuadrature:
+    """∫ min(y, cap) dd along the rows of ``y`` (2, M), with y interpolated by a power law y ∝ d^k in each
+    interval, over the distances ``d`` (2, M) behind the leading end held in row 0 of its work array.
 
-    ``d`` is the distance behind the leading end (d = 0 first, where y = 0). The shear law (Eq 2) under
-    steadily moving soil is a sum of powers of d (s = d, t = d/u), so this rule is exact where one power
-    dominates and second-order accurate elsewhere, where the trapezoid rule would be first-order near
-    the leading end of a slow crawler (τ rises from 0 to the cap within a cell or two) and would ripple
-    as the cap's kink moves through the grid. An interval in which y crosses the cap is split where its
-    interpolant crosses (:func:`_crossing_area`). The first interval (from d = 0, where y = 0) takes the
-    exponent of the next; intervals where a power law does not fit (y = 0 or d = 0 at an end, k <= -0.9)
-    fall back to the trapezoid rule.
+    ``d`` starts at 0 (the leading end, where y = 0). The shear law (Eq 2) under steadily moving soil is
+    a sum of powers of d (s = d, t = d/u), so this rule is exact where one power dominates and
+    second-order accurate elsewhere, where the trapezoid rule would be first-order near the leading end
+    of a slow crawler (τ rises from 0 to the cap within a cell or two) and would ripple as the cap's kink
+    moves through the grid. An interval in which y crosses the cap is split where its interpolant crosses
+    (:func:`_crossing_area`). The first interval (from d = 0, where y = 0) takes the exponent of the next;
+    intervals where a power law does not fit (y = 0 or d = 0 at an end, k <= -0.9) fall back to the
+    trapezoid rule.
 
-    ``work`` is an optional (2, 2M) work array whose row 0 already holds ``d`` (the soil cells keep their
-    distances there, :meth:`SoilCells._distances`); without it ``d`` is copied into a new one.
+    Every buffer and view is made once: a numpy view costs about as much as a small ufunc call.
     """
-    m = y.shape[1]
-    # row 0: d, row 1: D = d·min(y, cap), both crawlers as one contiguous run of columns (fewer numpy
-    # calls); the pair of columns across the crawlers, m - 1 and m, is not an interval: it gets no area
-    if work is None:
-        X = np.empty((2, 2 * m))
-        X[0].reshape(2, m)[...] = d
-    else:
-        X = work
-    XD = X[1].reshape(2, m)
-    if cap < math.inf:
-        np.minimum(y, cap, out=XD)
-        XD *= d
-    else:
-        np.multiply(y, d, out=XD)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # k + 1 = Δlog D/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
-        lg = np.log(X)
-        dlg = lg[:, 1:] - lg[:, :-1]
-        k1 = dlg[1] / dlg[0]
-        k1[0], k1[m] = k1[1], k1[m + 1]  # from d = 0, where y = 0: the exponent of the next interval
-        k1[m - 1] = 1.0
-        D = X[1]
-        area = D[1:] - D[:-1]
-        area /= k1
-        if not k1.min() > 0.1:  # somewhere k <= -0.9, or nan
-            dr, ycr = X[0], np.minimum(y, cap).ravel()
-            area = np.where(k1 > 0.1, area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]))
+
+    def __init__(self, m):
+        self.m = m
+        # row 0: d, row 1: D = d·min(y, cap), both crawlers as one contiguous run of columns (fewer numpy
+        # calls); the pair of columns across the crawlers, m - 1 and m, is not an interval: it gets no area
+        self.X = X = np.zeros((2, 2 * m))
+        self.d = X[0].reshape(2, m)
+        self.D_rows = X[1].reshape(2, m)
+        self.D1, self.D0 = X[1, 1:], X[1, :-1]
+        self.lg = lg = np.empty((2, 2 * m))
+        self.lg1, self.lg0 = lg[:, 1:], lg[:, :-1]
+        self.dlg = dlg = np.empty((2, 2 * m - 1))
+        self.dlg_d, self.dlg_D = dlg[0], dlg[1]
+        self.k1 = np.empty(2 * m - 1)
+        self.area = np.empty(2 * m - 1)
+        self.below = np.empty((2, m), dtype=bool)
+        self.below1, self.below0 = self.below.reshape(-1)[1:], self.below.reshape(-1)[:-1]
+        self.change = np.empty(2 * m - 1, dtype=bool)
+        self.segments = np.array([0, m])
+
+    def __call__(self, y, cap=math.inf):
+        """The integrals of both rows (an array of 2), with ``self.d`` holding the distances."""
+        m, d, D = self.m, self.d, self.D_rows
+        capped = cap < math.inf
+        if capped:
+            np.minimum(y, cap, out=D)
+            D *= d
+        else:
+            np.multiply(y, d, D)
+        k1, area = self.k1, self.area
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # k + 1 = Δlog D/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
+            np.log(self.X, self.lg)
+            np.subtract(self.lg1, self.lg0, self.dlg)
+            np.divide(self.dlg_D, self.dlg_d, k1)
+            k1[0], k1[m] = k1[1], k1[m + 1]  # from d = 0, where y = 0: the exponent of the next interval
+            k1[m - 1] = 1.0
+            np.subtract(self.D1, self.D0, area)
+            area /= k1
+            if not k1.min() > 0.1:  # somewhere k <= -0.9, or nan
+                dr, ycr = self.X[0], np.minimum(y, cap).ravel()
+                np.copyto(area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]), where=~(k1 > 0.1))
         area[m - 1] = 0.0
-    if cap < math.inf:
-        below = (y < cap).ravel()
-        for i in (below[1:] != below[:-1]).nonzero()[0].tolist():  # a few intervals: split each at the crossing
-            if i != m - 1:
-                c, j = divmod(i, m)
-                area[i] = _crossing_area(d, y, c, j, cap)
-    return np.add.reduceat(area, (0, m))
+        if capped:
+            np.less(y, cap, self.below)
+            np.not_equal(self.below1, self.below0, self.change)
+            for i in self.change.nonzero()[0].tolist():  # a few intervals: split each at the crossing
+                if i != m - 1:
+                    c, j = divmod(i, m)
+                    area[i] = _crossing_area(d, y, c, j, cap)
+        return np.add.reduceat(area, self.segments)
 
 
 def _crossing_area(d, y, c, j, cap):
     """∫ min(P, cap) over interval j of crawler c, where the interpolant P crosses the cap: the power law
     through the interval's uncapped ends (the next interval's exponent for the first), else a line."""
     i = max(j, 1)
-    (d0, d1), (y0, y1) = d[c, j:j + 2].tolist(), y[c, j:j + 2].tolist()
-    (di, di1), (yi, yi1) = d[c, i:i + 2].tolist(), y[c, i:i + 2].tolist()
+    d0, d1, di, di1 = d.item(c, j), d.item(c, j + 1), d.item(c, i), d.item(c, i + 1)
+    y0, y1, yi, yi1 = y.item(c, j), y.item(c, j + 1), y.item(c, i), y.item(c, i + 1)
     k = math.nan
     if yi > 0 and yi1 > 0 and di > 0:
         k = math.log(yi1 / yi) / math.log(di1 / di)
@@ -131,6 +146,46 @@ def _crossing_area(d, y, c, j, cap):
     return cap * (dc - d0) + part(dc, cap, d1, y1)
 
 
+class _Workspace:
+    """Work arrays of one :class:`SoilCells` and views into them and into its state, made once per
+    state arrays and contact length (a numpy view costs about as much as a small ufunc call, and a
+    step needs some thirty of them)."""
+
+    def __init__(self, cells):
+        n, m, f = cells.n, cells.n + 2, cells.f
+        self.f, self.psi, self.L = f, cells.psi, cells.L
+        self.dxi = cells.L / n
+        self.zk, self.q, self.age, self.shear = f[ZK], f[Q], f[AGE], f[SHEAR]
+        self.age_shear = f[AGE:SHEAR + 1]
+        self.inc = np.zeros((2, 2, 1))  # increments of age and shear over a step, per crawler
+        self.inc_flat = self.inc.reshape(4)
+        self.leading = (f[:, 0, 0], f[:, 1, 0])      # the point at the leading end, per crawler
+        self.cells = (f[:, 0, 1:-1], f[:, 1, 1:-1])  # the cells, per crawler
+        # a shift by one cell, per crawler: cells 0..N-2 move to 1..N-1 (numpy copies overlapping views safely)
+        self.shift_to, self.shift_from = (f[:, 0, 2:-1], f[:, 1, 2:-1]), (f[:, 0, 1:-2], f[:, 1, 1:-2])
+        # the trailing end from the last two cells: 3 fields (ZK, AGE, SHEAR), or 4 with Q
+        self.trail = {k: (f[:k, :, -3], f[:k, :, -2], f[:k, :, -1], np.empty((k, 2))) for k in (Q, Q + 1)}
+        self.trail_age_shear = f[AGE:SHEAR + 1, :, -1]
+        self.trail_weight = np.empty(2)
+        self.q_trailing = f[Q, :, -1]
+        # sinkage and Eq (2)
+        self.z = z = np.empty((2, m))
+        self.z_cells, self.z_head, self.z_tail = z[:, 1:-1], z[:, :2], z[:, -2:]
+        self.eq2 = (np.empty((2, m)), np.empty((2, m)), np.empty((2, m)))
+        # distances behind the leading end, row 0 of the quadrature's work array: 0, ψ + jΔξ, L
+        self.quadrature = _PowerLawQuadrature(m)
+        self.d = self.quadrature.d
+        self.d[:, -1] = cells.L
+        self.d_cells = self.d[:, 1:-1]
+        self.psi_column = cells.psi[:, None]
+        self.grid = np.arange(n) * self.dxi
+
+    def distances(self):
+        """The distances (2, N+2) for the current ψ, in the quadrature's work array."""
+        np.add(self.psi_column, self.grid, self.d_cells)
+        return self.d
+
+
 class SoilCells:
     """Soil-cell state of both crawlers (row 0 = left, 1 = right). Pure numpy, no Python loop over cells."""
 
@@ -143,36 +198,22 @@ class SoilCells:
         self.f = np.zeros((4, 2, n + 2))  # [ZK, AGE, SHEAR, Q] x crawler x (leading end, cells, trailing end)
         self.psi = np.zeros(2)            # distance of cell 0 behind the leading end [m]
         self.lead = np.ones(2)            # +1: leading end at ξ = 0 (moving forward), -1: at ξ = L
-        self._grid = None                 # (L, jΔξ, the quadrature's work array, distances in its row 0)
-        self._buffers = None              # work arrays of the outputs (_work)
-        self._inc = np.zeros((2, 2, 1))   # increments of age and shear over a step (advance)
+        self._ws = None                   # the _Workspace of f, psi and L (made when first needed)
+        self._saved = None                # arrays of checkpoint()
 
     @property
     def dxi(self):
         return self.L / self.n
 
+    def _workspace(self):
+        ws = self._ws
+        if ws is None or ws.f is not self.f or ws.psi is not self.psi or ws.L != self.L:
+            ws = self._ws = _Workspace(self)
+        return ws
+
     def distances(self):
         """Distances behind the leading end (2, N+2): 0, the cells, L."""
-        return self._distances().copy()
-
-    def _work(self):
-        """Two work arrays (2, N+2) of the instance for the outputs (overwritten by the next call)."""
-        if self._buffers is None:
-            self._buffers = np.empty((2, 2, self.n + 2))
-        return self._buffers
-
-    def _distances(self):
-        """:meth:`distances` in a buffer of the instance (row 0 of the work array of
-        :func:`_power_law_integral`; overwritten by the next call)."""
-        if self._grid is None or self._grid[0] != self.L:
-            work = np.zeros((2, 2 * (self.n + 2)))
-            d = work[0].reshape(2, self.n + 2)
-            d[:, -1] = self.L
-            self._grid = (self.L, np.arange(self.n) * self.dxi, work)
-        _, grid, work = self._grid
-        d = work[0].reshape(2, self.n + 2)
-        np.add(self.psi[:, None], grid, out=d[:, 1:-1])
-        return d
+        return self._workspace().distances().copy()
 
     def positions(self):
         """Cell positions ξ from the front end (2, N) and their fields (4, 2, N), in the order of ξ."""
@@ -213,54 +254,64 @@ class SoilCells:
         """Advance the state by ``dt`` [s] at constant crawler speeds ``u`` (2,) [m/s] and load σ [Pa]."""
         if dt <= 0.0:
             return
+        ws = self._workspace()
         T = kelvin_time(soil, reading)
         zk_eq = sigma / soil.E2_tilde
-        decay = math.exp(-dt / T)
-        f = self.f
-        zk = f[ZK]  # whole rows (contiguous); the trailing-end column is refilled before it is read
+        decay, gain = math.exp(-dt / T), -math.expm1(-dt / T)  # e^(-dt/T), 1 - e^(-dt/T)
+        zk = ws.zk  # whole rows (contiguous); the trailing-end column is refilled before it is read
         if reading.sinkage == "time_integral":
-            f[Q] += (sigma / soil.E1_tilde + zk_eq) * dt + (zk - zk_eq) * (-T * math.expm1(-dt / T))
+            ws.q += (sigma / soil.E1_tilde + zk_eq) * dt + (zk - zk_eq) * (T * gain)
         # exact Kelvin creep (Eq 1) for a load held over dt, zk_eq + (zk - zk_eq) e^(-dt/T), written as
         # zk e^(-dt/T) + zk_eq (1 - e^(-dt/T)): no cancellation in the young cells, where zk << zk_eq
         zk *= decay
-        zk += zk_eq * -math.expm1(-dt / T)
+        zk += zk_eq * gain
         # age + dt, shear + |u| dt (whole rows: the leading-end column is reset below for a moving crawler,
         # the trailing-end column refilled before it is read; a crawler at rest is not sheared)
         uf = float(u[0]), float(u[1])
-        inc = self._inc
-        inc[0, 0, 0] = inc[0, 1, 0] = dt
-        inc[1, 0, 0], inc[1, 1, 0] = abs(uf[0]) * dt, abs(uf[1]) * dt
-        f[AGE:SHEAR + 1] += inc
-        dxi, n = self.dxi, self.n
+        inc = ws.inc_flat
+        inc[0] = inc[1] = dt
+        inc[2], inc[3] = abs(uf[0]) * dt, abs(uf[1]) * dt
+        ws.age_shear += ws.inc
+        dxi, n = ws.dxi, self.n
         psi, lead = self.psi, self.lead
         for c in (0, 1):
             uc = uf[c]
             if uc == 0.0:
                 continue  # at rest: the cells creep in place
             speed = abs(uc)
-            cells = f[:, c, 1:-1]
             direction = 1.0 if uc > 0.0 else -1.0
-            if direction != lead[c]:  # reversal: the other end leads now
+            if direction != lead.item(c):  # reversal: the other end leads now
+                cells = ws.cells[c]
                 cells[:] = cells[:, ::-1].copy()
-                psi[c] = dxi - psi[c]
+                psi[c] = dxi - psi.item(c)
                 lead[c] = direction
-            f[:, c, 0] = 0.0  # the soil at the leading end of a moving crawler is fresh
-            moved = float(psi[c]) + speed * dt
+            ws.leading[c].fill(0.0)  # the soil at the leading end of a moving crawler is fresh
+            moved = psi.item(c) + speed * dt
             k = math.floor(moved / dxi)
             psi_c = max(moved - k * dxi, 0.0)
             psi[c] = psi_c
             if k == 0:
                 continue
-            n_new = min(k, n)
-            if n_new < n:
-                cells[:, n_new:] = cells[:, :n - n_new]  # (numpy copies overlapping slices safely)
-            if n_new <= 4:  # the usual few entrants: scalar math is cheaper than numpy here
-                for j in range(n_new):
-                    cells[:, j] = fresh_fields((psi_c + j * dxi) / speed, speed, sigma, soil, T)
-            else:
-                new = fresh_fields((psi_c + np.arange(n_new) * dxi) / speed, speed, sigma, soil, T)
-                for field in (ZK, AGE, SHEAR, Q):
-                    cells[field, :n_new] = new[field]
+            self._enter(c, min(k, n), psi_c, speed, sigma, soil, T, ws)
+
+    def _enter(self, c, k, psi_c, speed, sigma, soil, T, ws):
+        """Shift the cells of crawler ``c`` by ``k`` (1..N) places from the leading end and fill the first
+        ``k`` with fresh soil at its entry time (the distance behind the leading end over the speed)."""
+        n, dxi, cells = self.n, ws.dxi, ws.cells[c]
+        if k == 1:
+            np.copyto(ws.shift_to[c], ws.shift_from[c])
+        elif k < n:
+            cells[:, k:] = cells[:, :n - k]
+        if k <= 4:  # the usual few entrants: scalar math is cheaper than numpy here
+            f, col = self.f, 1
+            for j in range(k):
+                f[ZK, c, col], f[AGE, c, col], f[SHEAR, c, col], f[Q, c, col] = fresh_fields(
+                    (psi_c + j * dxi) / speed, speed, sigma, soil, T)
+                col += 1
+        else:
+            new = fresh_fields((psi_c + np.arange(k) * dxi) / speed, speed, sigma, soil, T)
+            for field in (ZK, AGE, SHEAR, Q):
+                cells[field, :k] = new[field]
 
     # --- outputs ----------------------------------------------------------------------------------
     def outputs(self, u, sigma, b, soil, reading):
@@ -270,43 +321,42 @@ class SoilCells:
 
         The fields are extrapolated to the trailing end (:meth:`_fill_trailing_end`); the sinkage is
         integrated over the contact length by the trapezoid rule, the shear stress by the power-law
-        rule of :func:`_power_law_integral`.
+        rule of :class:`_PowerLawQuadrature`.
         """
-        self._fill_trailing_end(Q + 1 if reading.sinkage == "time_integral" else Q)
-        f = self.f
-        z = f[ZK] + sigma / soil.E1_tilde
+        ws = self._workspace()
+        printed = reading.sinkage == "time_integral"
+        self._fill_trailing_end(Q + 1 if printed else Q, ws)
+        z = ws.z
+        np.add(ws.zk, sigma / soil.E1_tilde, z)
         # mean sinkage, trapezoid rule: intervals ψ, Δξ (N-1 times), Δξ - ψ
-        n, dxi, L = self.n, self.dxi, self.L
-        inner = z[:, 1:-1].sum(axis=1).tolist()
+        dxi, L = ws.dxi, self.L
+        inner = np.add.reduce(ws.z_cells, 1).tolist()
         mean, rut = [], []
-        for c, psi in enumerate(self.psi.tolist()):
-            z0, z1, zn, zt = z.item(c, 0), z.item(c, 1), z.item(c, n), z.item(c, n + 1)
-            mean.append((0.5 * psi * (z0 + z1) + dxi * (inner[c] - 0.5 * (z1 + zn))
-                         + 0.5 * (dxi - psi) * (zn + zt)) / L)
+        for psi, (z0, z1), (zn, zt), s in zip(self.psi.tolist(), ws.z_head.tolist(), ws.z_tail.tolist(), inner):
+            mean.append((0.5 * psi * (z0 + z1) + dxi * (s - 0.5 * (z1 + zn)) + 0.5 * (dxi - psi) * (zn + zt)) / L)
             rut.append(zt)
-        Z = mean if reading.sinkage == "mean" else f[Q, :, -1].tolist()
+        Z = ws.q_trailing.tolist() if printed else mean
         R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
         if reading.resistance_speed == "crawler":
-            tau = shear_stress(f[SHEAR], f[AGE], z, soil, out=self._work())  # Eq (2)
+            tau = shear_stress(ws.shear, ws.age, z, soil, out=ws.eq2)  # Eq (2)
             cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
-            d = self._distances()  # row 0 of the quadrature's work array, self._grid[2]
-            R = [b * x if uc != 0.0 else 0.0
-                 for x, uc in zip(_power_law_integral(d, tau, cap, self._grid[2]).tolist(), u)]
+            ws.distances()
+            R = [b * x if uc != 0.0 else 0.0 for x, uc in zip(ws.quadrature(tau, cap).tolist(), u)]
         return Z, mean, rut, R
 
-    def _fill_trailing_end(self, fields=Q + 1):
+    def _fill_trailing_end(self, fields=Q + 1, ws=None):
         """Column N+1 of the first ``fields`` fields (ZK, AGE, SHEAR[, Q]): linear extrapolation from the
         last two cells to the trailing end, Δξ - ψ beyond the last (age and shear kept >= 0). Under a
-        crawler moving steadily age and shear are linear in the distance, so this is exact for them.
-        (A dozen numbers: plain Python is cheaper than numpy here.)"""
-        f = self.f
-        cols = f[:fields, :, -3:-1].tolist()
-        for c, psi in enumerate(self.psi.tolist()):
-            w = 1.0 - psi / self.dxi
-            for k in range(fields):
-                a, b = cols[k][c]
-                x = b + (b - a) * w
-                f[k, c, -1] = x if k == ZK or k == Q or x > 0.0 else 0.0
+        crawler moving steadily age and shear are linear in the distance, so this is exact for them."""
+        ws = self._workspace() if ws is None else ws
+        before, last, end, step = ws.trail[fields]
+        w = ws.trail_weight
+        np.multiply(self.psi, -1.0 / ws.dxi, w)
+        w += 1.0  # (Δξ - ψ)/Δξ
+        np.subtract(last, before, step)
+        step *= w
+        np.add(last, step, end)
+        np.maximum(ws.trail_age_shear, 0.0, out=ws.trail_age_shear)
 
     # --- changes of the contact length, and FMU state -------------------------------------------
     def remap(self, L):
@@ -333,9 +383,27 @@ class SoilCells:
         other = SoilCells.__new__(SoilCells)
         other.n, other.L = self.n, self.L
         other.f, other.psi, other.lead = self.f.copy(), self.psi.copy(), self.lead.copy()
-        other._grid = other._buffers = None
-        other._inc = self._inc  # scratch, overwritten before each use: a copy per step need not allocate it
+        other._ws = other._saved = None
         return other
+
+    def checkpoint(self):
+        """Save the state (into arrays kept for it) for :meth:`rollback`: what a step that may be refused
+        needs, cheaper than :meth:`copy` (no new arrays, and the workspace stays valid)."""
+        saved = self._saved
+        if saved is None or saved[0].shape != self.f.shape:
+            saved = self._saved = (np.empty_like(self.f), np.empty(2), np.empty(2), [self.L])
+        np.copyto(saved[0], self.f)
+        np.copyto(saved[1], self.psi)
+        np.copyto(saved[2], self.lead)
+        saved[3][0] = self.L
+
+    def rollback(self):
+        """Back to the state of the last :meth:`checkpoint` (in place)."""
+        f, psi, lead, (L,) = self._saved
+        np.copyto(self.f, f)
+        np.copyto(self.psi, psi)
+        np.copyto(self.lead, lead)
+        self.L = L
 
     @classmethod
     def from_dict(cls, d):

@@ -66,13 +66,28 @@ class TerrainModel:
                                               self.soil, self.reading)
         return self.outputs(v_left, v_right, W, B, L, b)
 
-    def step(self, dt, v_left, v_right, W, B, L, b):
-        """Advance by ``dt`` [s] with the inputs held constant; return the outputs at the end."""
-        self.check(v_left, v_right, W, B, L, b)
+    def step(self, dt, v_left, v_right, W, B, L, b, checked=False):
+        """Advance by ``dt`` [s] with the inputs held constant; return the outputs at the end.
+
+        ``checked``: the caller has checked the six inputs against their ranges (the FMU does, with its
+        coupling inputs, in one pass); |S0| <= L/2 is checked here in any case. A caller that may refuse
+        the step calls :meth:`checkpoint` before it and :meth:`rollback` to refuse it."""
+        if not checked or not abs(self.S0) <= 0.5 * L:
+            self.check(v_left, v_right, W, B, L, b)
         if self.soil_state:
             self.cells.remap(L)
             self.cells.advance(dt, (v_left, v_right), ground_pressure(W, b, L), self.soil, self.reading)
         return self.outputs(v_left, v_right, W, B, L, b)
+
+    def checkpoint(self):
+        """Save the soil state (if any) for :meth:`rollback`."""
+        if self.soil_state:
+            self.cells.checkpoint()
+
+    def rollback(self):
+        """Back to the soil state of the last :meth:`checkpoint` (a refused step)."""
+        if self.soil_state:
+            self.cells.rollback()
 
     def outputs(self, v_left, v_right, W, B, L, b):
         """Outputs for the current state and inputs (a SteadyTurn of floats)."""
