@@ -89,6 +89,7 @@ class _PowerLawQuadrature:
         self.change = np.empty(2 * m - 1, dtype=bool)
         self.segments = np.array([0, m])
 
+    @np.errstate(divide="ignore", invalid="ignore")  # (as a decorator: half the cost of a with block)
     def __call__(self, y, cap=math.inf):
         """The integrals of both rows (an array of 2), with ``self.d`` holding the distances."""
         m, d, D = self.m, self.d, self.D_rows
@@ -99,18 +100,17 @@ class _PowerLawQuadrature:
         else:
             np.multiply(y, d, D)
         k1, area = self.k1, self.area
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # k + 1 = Δlog D/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
-            np.log(self.X, self.lg)
-            np.subtract(self.lg1, self.lg0, self.dlg)
-            np.divide(self.dlg_D, self.dlg_d, k1)
-            k1[0], k1[m] = k1[1], k1[m + 1]  # from d = 0, where y = 0: the exponent of the next interval
-            k1[m - 1] = 1.0
-            np.subtract(self.D1, self.D0, area)
-            area /= k1
-            if not k1.min() > 0.1:  # somewhere k <= -0.9, or nan
-                dr, ycr = self.X[0], np.minimum(y, cap).ravel()
-                np.copyto(area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]), where=~(k1 > 0.1))
+        # k + 1 = Δlog D/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
+        np.log(self.X, self.lg)
+        np.subtract(self.lg1, self.lg0, self.dlg)
+        np.divide(self.dlg_D, self.dlg_d, k1)
+        k1[0], k1[m] = k1[1], k1[m + 1]  # from d = 0, where y = 0: the exponent of the next interval
+        k1[m - 1] = 1.0
+        np.subtract(self.D1, self.D0, area)
+        area /= k1
+        if not np.minimum.reduce(k1) > 0.1:  # somewhere k <= -0.9, or nan
+            dr, ycr = self.X[0], np.minimum(y, cap).ravel()
+            np.copyto(area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]), where=~(k1 > 0.1))
         area[m - 1] = 0.0
         if capped:
             np.less(y, cap, self.below)
@@ -163,10 +163,8 @@ class _Workspace:
         self.cells = (f[:, 0, 1:-1], f[:, 1, 1:-1])  # the cells, per crawler
         # a shift by one cell, per crawler: cells 0..N-2 move to 1..N-1 (numpy copies overlapping views safely)
         self.shift_to, self.shift_from = (f[:, 0, 2:-1], f[:, 1, 2:-1]), (f[:, 0, 1:-2], f[:, 1, 1:-2])
-        # the trailing end from the last two cells: 3 fields (ZK, AGE, SHEAR), or 4 with Q
-        self.trail = {k: (f[:k, :, -3], f[:k, :, -2], f[:k, :, -1], np.empty((k, 2))) for k in (Q, Q + 1)}
-        self.trail_age_shear = f[AGE:SHEAR + 1, :, -1]
-        self.trail_weight = np.empty(2)
+        # the last two cells, for the trailing end: 3 fields (ZK, AGE, SHEAR), or 4 with Q
+        self.trail = {k: f[:k, :, -3:-1] for k in (Q, Q + 1)}
         self.q_trailing = f[Q, :, -1]
         # sinkage and Eq (2)
         self.z = z = np.empty((2, m))
@@ -349,14 +347,13 @@ class SoilCells:
         last two cells to the trailing end, Δξ - ψ beyond the last (age and shear kept >= 0). Under a
         crawler moving steadily age and shear are linear in the distance, so this is exact for them."""
         ws = self._workspace() if ws is None else ws
-        before, last, end, step = ws.trail[fields]
-        w = ws.trail_weight
-        np.multiply(self.psi, -1.0 / ws.dxi, w)
-        w += 1.0  # (Δξ - ψ)/Δξ
-        np.subtract(last, before, step)
-        step *= w
-        np.add(last, step, end)
-        np.maximum(ws.trail_age_shear, 0.0, out=ws.trail_age_shear)
+        f, dxi = self.f, ws.dxi
+        w = [1.0 - psi / dxi for psi in self.psi.tolist()]  # (Δξ - ψ)/Δξ
+        # a dozen numbers: plain Python is cheaper than numpy here (a numpy call costs about 0.4 µs)
+        for k, rows in enumerate(ws.trail[fields].tolist()):
+            for c, ((a, b), wc) in enumerate(zip(rows, w)):
+                x = b + (b - a) * wc
+                f[k, c, -1] = x if k == ZK or k == Q or x > 0.0 else 0.0
 
     # --- changes of the contact length, and FMU state -------------------------------------------
     def remap(self, L):
@@ -392,17 +389,17 @@ class SoilCells:
         saved = self._saved
         if saved is None or saved[0].shape != self.f.shape:
             saved = self._saved = (np.empty_like(self.f), np.empty(2), np.empty(2), [self.L])
-        np.copyto(saved[0], self.f)
-        np.copyto(saved[1], self.psi)
-        np.copyto(saved[2], self.lead)
+        saved[0][...] = self.f
+        saved[1][...] = self.psi
+        saved[2][...] = self.lead
         saved[3][0] = self.L
 
     def rollback(self):
         """Back to the state of the last :meth:`checkpoint` (in place)."""
         f, psi, lead, (L,) = self._saved
-        np.copyto(self.f, f)
-        np.copyto(self.psi, psi)
-        np.copyto(self.lead, lead)
+        self.f[...] = f
+        self.psi[...] = psi
+        self.lead[...] = lead
         self.L = L
 
     @classmethod
