@@ -229,7 +229,7 @@ class TerrainTrack(FastRealAccess, Fmi2Slave):
         Every value is computed and checked finite before the first is written: a refused step leaves
         all outputs as they were."""
         W, B, L, b = inputs[2:6]
-        per, (Fx, Fy, Mz), _ = model.ground_forces(result, *coupling, W, B, L, b)
+        per, (Fx, Fy, Mz), _ = model.ground_forces(result, *coupling, W, B, L, b, jacobian=False)
         (T_l, r_l, f_l, m_l, dT_l), (T_r, r_r, f_r, m_r, dT_r) = per
         values = _GET_REAL_OUTPUTS(result) + (T_l, T_r, r_l, r_r, f_l, f_r, m_l + m_r, Fx, Fy, Mz, result.v,
                                               coupling[2], coupling[3], dT_l, dT_r)

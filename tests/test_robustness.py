@@ -393,8 +393,8 @@ def test_terrain_non_finite_output_is_a_discard(start, monkeypatch):
     TerrainModel = _slave_module("terraintrack_slave").TerrainModel
     real = TerrainModel.ground_forces
 
-    def nan_fx(self, *args):
-        per, (Fx, Fy, Mz), jac = real(self, *args)
+    def nan_fx(self, *args, **kwargs):
+        per, (Fx, Fy, Mz), jac = real(self, *args, **kwargs)
         return per, (NAN, Fy, Mz), jac
 
     monkeypatch.setattr(TerrainModel, "ground_forces", nan_fx)

@@ -99,7 +99,7 @@ def thrust_slope(thrust, u_k, eps_speed, rel_step=1e-7):
 
 
 def ground_forces(u, w, omega, thrust_left, thrust_right, B, L, F_T_left, F_T_right, R_left, R_right,
-                  eps_slide, eps_speed, slopes=None):
+                  eps_slide, eps_speed, slopes=None, jacobian=True):
     """Forces of both crawlers on the vehicle for body velocities (u, w, ω), and their Jacobian.
 
     ``thrust_left(u_k)``, ``thrust_right(u_k)`` are the thrust laws of the crawlers against their own
@@ -113,7 +113,7 @@ def ground_forces(u, w, omega, thrust_left, thrust_right, B, L, F_T_left, F_T_ri
     * the totals (Fx, Fy, Mz) at O'';
     * the Jacobian ∂(Fx, Fy, Mz)/∂(u, w, ω) at fixed F_T, R (analytic; the thrust law's slope as
       given or by a central difference), with which the vehicle integrates the stiff ground forces
-      implicitly; rows Fx, Fy, Mz (lists), columns u, w, ω.
+      implicitly; rows Fx, Fy, Mz (lists), columns u, w, ω; None unless ``jacobian``.
     """
     i0, i1, (di0_w, di0_om), (di1_w, di1_om) = sat_integrals(w, omega, L, eps_slide)  # the same for both
     # crawler k at x_k = ∓B/2 has the ground speed u_k = u + ω x_k
@@ -134,7 +134,7 @@ def ground_forces(u, w, omega, thrust_left, thrust_right, B, L, F_T_left, F_T_ri
     k_l = dT_l - R_left * ds_l / eps_speed
     k_r = dT_r - R_right * ds_r / eps_speed
     long_l, long_r = T_l + res_l, T_r + res_r
-    J = [[0.0, -F_T_left * di0_w - F_T_right * di0_w, -F_T_left * di0_om - F_T_right * di0_om],
+    J = None if not jacobian else [[0.0, -F_T_left * di0_w - F_T_right * di0_w, -F_T_left * di0_om - F_T_right * di0_om],
          [k_l + k_r, 0.0, k_l * x_l + k_r * x_r],
          [x_l * k_l + x_r * k_r, F_T_left * di1_w + F_T_right * di1_w,
           x_l * x_l * k_l + F_T_left * di1_om + x_r * x_r * k_r + F_T_right * di1_om]]

@@ -5,6 +5,8 @@ The FMU class in ``fmu_src/terraintrack_slave.py`` only moves values between its
 model.
 """
 
+from functools import partial
+
 from . import coupling
 from .parameters import check_vehicle
 from .resistance import shear_strength
@@ -100,30 +102,30 @@ class TerrainModel:
         if R is None:
             R_left = R_right = printed_motion_resistance(0.5 * (v_left + v_right), b, L, p, self.soil, self.reading)
         else:
-            R_left, R_right = float(R[0]), float(R[1])
+            R_left, R_right = R
         mc = self.reading.max_contact_time
+        # (the cells' outputs are lists of floats: the scalar path of turning_forces)
         return turning_forces(v_left, v_right, W, B, L, b, self.S0, self.soil, self.reading, self.mass,
-                              float(Z[0]), float(Z[1]), R_left, R_right, float(rut[0]), float(rut[1]),
+                              Z[0], Z[1], R_left, R_right, rut[0], rut[1],
                               contact_time(L, v_left, mc), contact_time(L, v_right, mc))
 
-    def ground_forces(self, res, belt_left, belt_right, w, yaw_rate, W, B, L, b):
+    def ground_forces(self, res, belt_left, belt_right, w, yaw_rate, W, B, L, b, jacobian=True):
         """Forces on the coupled vehicle (SPEC §11) at the current crawler speeds (from ``res``, the
         outputs of :meth:`outputs`), lateral velocity w [m/s] and yaw rate [rad/s], with the belt speeds
         commanded. Sinkage (through F_T) and the motion resistance come from the same model as the
-        steady outputs. Returns (per_crawler, (Fx, Fy, Mz), jacobian); see :mod:`turntrac.coupling`."""
-        slopes = None
+        steady outputs. Returns (per_crawler, (Fx, Fy, Mz), jacobian); see :mod:`turntrac.coupling`
+        (the Jacobian is None unless ``jacobian``)."""
         if self.thrust_law == coupling.IDEAL:
-            def law(belt):
-                return lambda u_k: coupling.thrust_ideal(belt, u_k, self.k_ideal)
-            slopes = (-self.k_ideal, -self.k_ideal)  # dT/du of k (belt - u), exactly
+            k = self.k_ideal
+            laws = partial(coupling.thrust_ideal, belt_left, k_s=k), partial(coupling.thrust_ideal, belt_right, k_s=k)
+            slopes = (-k, -k)  # dT/du of k (belt - u), exactly
         else:
             T_max = b * L * shear_strength(W / (2.0 * b * L), self.soil)
-
-            def law(belt):
-                return lambda u_k: coupling.thrust_janosi(belt, u_k, T_max, L, self.K_shear, self.eps_speed)
-        return coupling.ground_forces(res.v, w, yaw_rate, law(belt_left), law(belt_right), B, L, res.F_T_left,
-                                      res.F_T_right, res.R_left, res.R_right, self.eps_slide, self.eps_speed,
-                                      slopes)
+            laws = tuple(partial(coupling.thrust_janosi, belt, T_max=T_max, L=L, K=self.K_shear, v_eps=self.eps_speed)
+                         for belt in (belt_left, belt_right))
+            slopes = None
+        return coupling.ground_forces(res.v, w, yaw_rate, *laws, B, L, res.F_T_left, res.F_T_right, res.R_left,
+                                      res.R_right, self.eps_slide, self.eps_speed, slopes, jacobian)
 
     def get_state(self):
         return None if self.cells is None else self.cells.to_dict()
