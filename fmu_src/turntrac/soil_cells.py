@@ -24,7 +24,8 @@ over the contact length.
 
 Storage, per crawler, from the leading end: column 0 is the material point at the leading end (fresh
 while the crawler moves, creeping in place while it stands), columns 1..N the cells, column N+1 the
-trailing end (extrapolated linearly from the last two cells, at most Δξ away, when outputs are made).
+trailing end, at most Δξ beyond the last cell: the outputs extrapolate z, τ (and q) there linearly from
+the last two cells, a change of contact length the fields.
 """
 
 import math
@@ -163,13 +164,13 @@ class _Workspace:
         self.cells = (f[:, 0, 1:-1], f[:, 1, 1:-1])  # the cells, per crawler
         # a shift by one cell, per crawler: cells 0..N-2 move to 1..N-1 (numpy copies overlapping views safely)
         self.shift_to, self.shift_from = (f[:, 0, 2:-1], f[:, 1, 2:-1]), (f[:, 0, 1:-2], f[:, 1, 1:-2])
-        # the last two cells, for the trailing end: 3 fields (ZK, AGE, SHEAR), or 4 with Q
-        self.trail = {k: f[:k, :, -3:-1] for k in (Q, Q + 1)}
-        self.q_trailing = f[Q, :, -1]
+        # the last two cells of q (its trailing end, as printed)
+        self.q_last = f[Q, :, -3:-1]
         # sinkage and Eq (2)
         self.z = z = np.empty((2, m))
-        self.z_cells, self.z_head, self.z_tail = z[:, 1:-1], z[:, :2], z[:, -2:]
+        self.z_cells, self.z_head, self.z_last = z[:, 1:-1], z[:, :2], z[:, -3:-1]
         self.eq2 = (np.empty((2, m)), np.empty((2, m)), np.empty((2, m)))
+        self.tau_last = self.eq2[0][:, -3:-1]
         # distances behind the leading end, row 0 of the quadrature's work array: 0, ψ + jΔξ, L
         self.quadrature = _PowerLawQuadrature(m)
         self.d = self.quadrature.d
@@ -317,40 +318,47 @@ class SoilCells:
         the magnitude of the motion resistance from the cells (consistent reading; 0 for a crawler at
         rest; None in the as-printed reading, whose resistance depends on the vehicle speed only).
 
-        The fields are extrapolated to the trailing end (:meth:`_fill_trailing_end`); the sinkage is
+        At the trailing end, Δξ - ψ beyond the last cell, the sinkage z, the shear stress τ (and q) are
+        extrapolated linearly from the last two cells (for τ this differs from Eq 2 of extrapolated
+        fields by O(Δξ²) over an interval of at most Δξ: O(Δξ³) in the resistance). The sinkage is
         integrated over the contact length by the trapezoid rule, the shear stress by the power-law
         rule of :class:`_PowerLawQuadrature`.
         """
         ws = self._workspace()
-        printed = reading.sinkage == "time_integral"
-        self._fill_trailing_end(Q + 1 if printed else Q, ws)
-        z = ws.z
-        np.add(ws.zk, sigma / soil.E1_tilde, z)
-        # mean sinkage, trapezoid rule: intervals ψ, Δξ (N-1 times), Δξ - ψ
         dxi, L = ws.dxi, self.L
+        weights = [1.0 - psi / dxi for psi in self.psi.tolist()]  # (Δξ - ψ)/Δξ: extrapolation to L
+        z = ws.z
+        np.add(ws.zk, sigma / soil.E1_tilde, z)  # (its trailing-end column is not used)
+        # mean sinkage, trapezoid rule: intervals ψ, Δξ (N-1 times), Δξ - ψ
         inner = np.add.reduce(ws.z_cells, 1).tolist()
         mean, rut = [], []
-        for psi, (z0, z1), (zn, zt), s in zip(self.psi.tolist(), ws.z_head.tolist(), ws.z_tail.tolist(), inner):
+        for psi, w, (z0, z1), (zb, zn), s in zip(self.psi.tolist(), weights, ws.z_head.tolist(),
+                                                 ws.z_last.tolist(), inner):
+            zt = zn + (zn - zb) * w
             mean.append((0.5 * psi * (z0 + z1) + dxi * (s - 0.5 * (z1 + zn)) + 0.5 * (dxi - psi) * (zn + zt)) / L)
             rut.append(zt)
-        Z = ws.q_trailing.tolist() if printed else mean
+        if reading.sinkage == "time_integral":
+            Z = [qn + (qn - qb) * w for (qb, qn), w in zip(ws.q_last.tolist(), weights)]
+        else:
+            Z = mean
         R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
         if reading.resistance_speed == "crawler":
-            tau = shear_stress(ws.shear, ws.age, z, soil, out=ws.eq2)  # Eq (2)
+            tau = shear_stress(ws.shear, ws.age, z, soil, out=ws.eq2)  # Eq (2); its trailing column next
+            (tb0, tn0), (tb1, tn1) = ws.tau_last.tolist()
+            w0, w1 = weights
+            tau[0, -1], tau[1, -1] = max(tn0 + (tn0 - tb0) * w0, 0.0), max(tn1 + (tn1 - tb1) * w1, 0.0)
             cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
             ws.distances()
             R = [b * x if uc != 0.0 else 0.0 for x, uc in zip(ws.quadrature(tau, cap).tolist(), u)]
         return Z, mean, rut, R
 
-    def _fill_trailing_end(self, fields=Q + 1, ws=None):
-        """Column N+1 of the first ``fields`` fields (ZK, AGE, SHEAR[, Q]): linear extrapolation from the
-        last two cells to the trailing end, Δξ - ψ beyond the last (age and shear kept >= 0). Under a
-        crawler moving steadily age and shear are linear in the distance, so this is exact for them."""
-        ws = self._workspace() if ws is None else ws
-        f, dxi = self.f, ws.dxi
+    def _fill_trailing_end(self):
+        """Column N+1 of the fields: linear extrapolation from the last two cells to the trailing end,
+        Δξ - ψ beyond the last (age and shear kept >= 0). Under a crawler moving steadily age and shear
+        are linear in the distance, so this is exact for them."""
+        f, dxi = self.f, self.L / self.n
         w = [1.0 - psi / dxi for psi in self.psi.tolist()]  # (Δξ - ψ)/Δξ
-        # a dozen numbers: plain Python is cheaper than numpy here (a numpy call costs about 0.4 µs)
-        for k, rows in enumerate(ws.trail[fields].tolist()):
+        for k, rows in enumerate(f[:, :, -3:-1].tolist()):
             for c, ((a, b), wc) in enumerate(zip(rows, w)):
                 x = b + (b - a) * wc
                 f[k, c, -1] = x if k == ZK or k == Q or x > 0.0 else 0.0
