@@ -241,7 +241,8 @@ class TerrainTrack(FastRealAccess, Fmi2Slave):
                                                                          inputs + tuple(coupling)))
                              + "; the step is refused and the state kept")
         d = self.__dict__
-        d.update(zip(_ALL_REAL_OUTPUTS, map(float, values)))
+        # (one operating point of the soil state gives Python floats; the steady formulas give 0-d arrays)
+        d.update(zip(_ALL_REAL_OUTPUTS, values if type(result.v) is float else map(float, values)))
         d.update(zip(_BOOLEAN_OUTPUTS, map(bool, _GET_BOOLEAN_OUTPUTS(result))))
 
     def _refused(self, err, suffix=""):

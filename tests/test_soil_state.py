@@ -49,11 +49,16 @@ def rel(a, b):
 
 # --- 1. convergence study: the default cell count -----------------------------------------------------
 
-SPEEDS = [0.005, 0.05, 0.3, 0.6, 1.0, 1.4, 3.0]  # crawler speeds of the turns studied [m/s]
+SPEEDS = [0.005, 0.05, 0.3, 0.6, 1.0, 1.4, 3.0]  # crawler speeds of the steady profiles studied [m/s]
+#: turns of the exact-reduction test (section 4): (v_left, v_right) [m/s]
+TURNS = [(0.6, 1.4), (1.0, 1.0), (-0.5, 1.5), (0.05, 1.0), (-0.6, -1.4), (-1.0, 1.0), (0.3, 0.31)]
+REDUCTION_STEPS = (40, 0.73)  # steps of [s] at constant inputs: the grid moves through every offset ψ
 
 
 def _steady_errors(n):
-    """Largest relative error of the cell outputs against the steady closed forms, over SPEEDS."""
+    """Largest relative error of the cell outputs against the steady closed forms, over SPEEDS (the cells
+    as they start, ψ = 0), and of every output of OUT after REDUCTION_STEPS at constant inputs over TURNS
+    and both readings (the criterion of issue 3, point 4)."""
     worst = 0.0
     for u in SPEEDS:
         cells = SoilCells.steady(n, 3.3, (u, -u), P, SOIL, CONSISTENT)
@@ -62,6 +67,18 @@ def _steady_errors(n):
         exact = steady_turn(u, u)  # mean sinkage and rut of a crawler at speed u
         worst = max(worst, rel(R[0], exact_R), rel(R[1], exact_R), rel(Z[0], float(exact.Z_left)),
                     rel(rut[1], float(exact.rut_left)))
+    k, h = REDUCTION_STEPS
+    for reading in (CONSISTENT, AS_PRINTED):
+        for speeds in TURNS:
+            m = model(reading, n_cells=n)
+            m.start(*speeds, 225e3, 2.4, 3.3, 1.0)
+            for _ in range(k):
+                res = m.step(h, *speeds, 225e3, 2.4, 3.3, 1.0)
+            ref = steady_turn(*speeds, reading=reading)
+            for name in OUT:  # relative, beyond an absolute 1e-9 (outputs that are 0)
+                expected = float(getattr(ref, name))
+                excess = abs(getattr(res, name) - expected) - 1e-9
+                worst = max(worst, excess / abs(expected) if excess > 0.0 else 0.0)
     return worst
 
 
@@ -70,11 +87,25 @@ def test_convergence_study_sets_the_default_cell_count():
     # count of the study's doubling ladder whose error is below 1e-4 (issue 3: exact reduction at 1e-4)
     ladder = [25, 50, 100, 200, 400]
     errors = {n: _steady_errors(n) for n in ladder}
-    for a, b in zip(ladder[2:], ladder[3:]):
-        assert errors[a] / errors[b] > 3.0, errors  # N^-2 gives 4
+    for a, b in zip(ladder[2:], ladder[3:]):  # from N = 100 on (coarser grids do not resolve the
+        assert errors[a] / errors[b] > 3.0, errors  # slowest crawler's rise to the cap); N^-2 gives 4
     meets = [n for n in ladder if errors[n] < 1e-4]
     assert meets[0] == N_CELLS, errors
     assert all(errors[n] < 1e-4 for n in ladder if n >= N_CELLS)
+
+
+def test_a_crawler_starting_with_its_first_cell_at_the_leading_end_uses_the_power_law_there():
+    # ψ = 0 (the steady start): the interval from the leading end to the second cell starts at d = 0, so
+    # the power law through the origin takes the next interval's exponent. With the trapezoid rule there
+    # (the rule before this test), a slow crawler's resistance was 1.5e-4 off at N = 100, 1.2e-4 of it in
+    # that interval (against scipy quad of the steady profile, interval by interval); now 2.4e-5. The
+    # reference is the closed form of Eq (8) with local sinkage, which test_equations.py checks against
+    # quad (test_local_sinkage_resistance_equals_quadrature)
+    u = 0.005
+    cells = SoilCells.steady(100, 3.3, (u, u), P, SOIL, CONSISTENT)
+    assert np.all(cells.psi == 0.0)
+    R = cells.outputs((u, u), P, 1.0, SOIL, CONSISTENT)[3]
+    assert rel(R[0], motion_resistance_local_sinkage(1.0, 3.3, u, P, SOIL)) < 5e-5
 
 
 # --- 2. independence of the communication step --------------------------------------------------------
@@ -123,14 +154,14 @@ def test_undisturbed_start_is_the_instant_elastic_sinkage():
 # --- 4. exact reduction at constant inputs ------------------------------------------------------------
 
 @pytest.mark.parametrize("reading", [CONSISTENT, AS_PRINTED], ids=lambda r: r.name)
-@pytest.mark.parametrize("speeds", [(0.6, 1.4), (1.0, 1.0), (-0.5, 1.5), (0.05, 1.0), (-0.6, -1.4), (-1.0, 1.0),
-                                    (0.3, 0.31)])
+@pytest.mark.parametrize("speeds", TURNS)
 def test_constant_inputs_stay_at_the_steady_formulas(reading, speeds):
     m = model(reading)
     m.start(*speeds, 225e3, 2.4, 3.3, 1.0)
     ref = steady_turn(*speeds, reading=reading)
-    for k in range(40):
-        res = m.step(0.73, *speeds, 225e3, 2.4, 3.3, 1.0)
+    k, h = REDUCTION_STEPS
+    for _ in range(k):
+        res = m.step(h, *speeds, 225e3, 2.4, 3.3, 1.0)
     for name in OUT:
         expected = float(getattr(ref, name))
         assert abs(res[name] if isinstance(res, dict) else getattr(res, name) - expected) <= \

@@ -105,7 +105,16 @@ class _PowerLawQuadrature:
         np.log(self.X, self.lg)
         np.subtract(self.lg1, self.lg0, self.dlg)
         np.divide(self.dlg_D, self.dlg_d, k1)
-        k1[0], k1[m] = k1[1], k1[m + 1]  # from d = 0, where y = 0: the exponent of the next interval
+        # an interval from d = 0, where y = 0, takes the exponent of the next interval: interval 0, and
+        # interval 1 too when the first cell lies at the leading end (ψ = 0: interval 0 is empty)
+        if d.item(0, 1) == 0.0:
+            k1[0] = k1[1] = k1[2]
+        else:
+            k1[0] = k1[1]
+        if d.item(1, 1) == 0.0:
+            k1[m] = k1[m + 1] = k1[m + 2]
+        else:
+            k1[m] = k1[m + 1]
         k1[m - 1] = 1.0
         np.subtract(self.D1, self.D0, area)
         area /= k1
@@ -162,6 +171,7 @@ class _Workspace:
         self.inc_flat = self.inc.reshape(4)
         self.leading = (f[:, 0, 0], f[:, 1, 0])      # the point at the leading end, per crawler
         self.cells = (f[:, 0, 1:-1], f[:, 1, 1:-1])  # the cells, per crawler
+        self.entry = (f[:, 0, 1], f[:, 1, 1])        # the fields of the cell nearest the leading end
         # a shift by one cell, per crawler: cells 0..N-2 move to 1..N-1 (numpy copies overlapping views safely)
         self.shift_to, self.shift_from = (f[:, 0, 2:-1], f[:, 1, 2:-1]), (f[:, 0, 1:-2], f[:, 1, 1:-2])
         # the last two cells of q (its trailing end, as printed)
@@ -297,11 +307,14 @@ class SoilCells:
         """Shift the cells of crawler ``c`` by ``k`` (1..N) places from the leading end and fill the first
         ``k`` with fresh soil at its entry time (the distance behind the leading end over the speed)."""
         n, dxi, cells = self.n, ws.dxi, ws.cells[c]
-        if k == 1:
-            np.copyto(ws.shift_to[c], ws.shift_from[c])
-        elif k < n:
+        if k == 1:  # the usual case: one cell enters
+            ws.shift_to[c][...] = ws.shift_from[c]
+            entry = ws.entry[c]
+            entry[0], entry[1], entry[2], entry[3] = fresh_fields(psi_c / speed, speed, sigma, soil, T)
+            return
+        if k < n:
             cells[:, k:] = cells[:, :n - k]
-        if k <= 4:  # the usual few entrants: scalar math is cheaper than numpy here
+        if k <= 4:  # a few entrants: scalar math is cheaper than numpy here
             f, col = self.f, 1
             for j in range(k):
                 f[ZK, c, col], f[AGE, c, col], f[SHEAR, c, col], f[Q, c, col] = fresh_fields(
