@@ -196,11 +196,11 @@ def input_rows(constant):
 # --- profiling (child process) -------------------------------------------------------------------
 #: functions timed inside a step (inclusive wall time), as module:qualname; missing ones are skipped
 TIMED_SOIL_STATE = (
-    "turntrac.terrain:TerrainModel.check", "turntrac.soil_cells:SoilCells.remap",
-    "turntrac.soil_cells:SoilCells.advance", "turntrac.soil_cells:fresh_fields",
-    "turntrac.terrain:TerrainModel.outputs", "turntrac.soil_cells:SoilCells.outputs",
-    "turntrac.soil_cells:SoilCells._distances", "turntrac.soil_cells:SoilCells._fill_trailing_end",
-    "turntrac.soil_cells:_power_law_integral", "turntrac.soil_cells:_crossing_area",
+    "turntrac.terrain:TerrainModel.checkpoint", "turntrac.soil_cells:SoilCells.remap",
+    "turntrac.soil_cells:SoilCells.advance", "turntrac.soil_cells:SoilCells._enter",
+    "turntrac.soil_cells:fresh_fields", "turntrac.terrain:TerrainModel.outputs",
+    "turntrac.soil_cells:SoilCells.outputs", "turntrac.resistance:shear_stress",
+    "turntrac.soil_cells:_PowerLawQuadrature.__call__", "turntrac.soil_cells:_crossing_area",
     "turntrac.steady:turning_forces", "turntrac.sinkage:contact_time", "turntrac.terrain:TerrainModel.ground_forces",
 )
 TIMED_ALGEBRAIC = (

@@ -134,26 +134,24 @@ class _PowerLawQuadrature:
 
 def _crossing_area(d, y, c, j, cap):
     """∫ min(P, cap) over interval j of crawler c, where the interpolant P crosses the cap: the power law
-    through the interval's uncapped ends (the next interval's exponent for the first), else a line."""
-    i = max(j, 1)
-    d0, d1, di, di1 = d.item(c, j), d.item(c, j + 1), d.item(c, i), d.item(c, i + 1)
-    y0, y1, yi, yi1 = y.item(c, j), y.item(c, j + 1), y.item(c, i), y.item(c, i + 1)
+    through the interval's uncapped ends (the next interval's exponent for an interval from d = 0, as in
+    :class:`_PowerLawQuadrature`), else a line."""
+    ds, ys = d[c, j:j + 3].tolist(), y[c, j:j + 3].tolist()
+    (d0, d1), (y0, y1) = ds[:2], ys[:2]
+    i = 1 if d0 == 0.0 and len(ds) == 3 else 0  # the interval whose exponent is taken
+    (di, di1), (yi, yi1) = ds[i:i + 2], ys[i:i + 2]
     k = math.nan
-    if yi > 0 and yi1 > 0 and di > 0:
+    if yi > 0.0 and yi1 > 0.0 and di > 0.0:
         k = math.log(yi1 / yi) / math.log(di1 / di)
-    if math.isfinite(k) and k > -0.9:
+    if math.isfinite(k) and k > -0.9:  # the power law through (d0, y0) and (d1, y1): ∫ = Δ(d y)/(k + 1)
         dc = min(max(d1 * (cap / y1) ** (1.0 / k), d0), d1)
-
-        def part(a, ya, b, yb):
-            return (b * yb - a * ya) / (k + 1.0)
-    else:
-        dc = d0 + (cap - y0) / (y1 - y0) * (d1 - d0)
-
-        def part(a, ya, b, yb):
-            return 0.5 * (ya + yb) * (b - a)
-    if y0 < cap:  # rising through the cap
-        return part(d0, y0, dc, cap) + cap * (d1 - dc)
-    return cap * (dc - d0) + part(dc, cap, d1, y1)
+        if y0 < cap:  # rising through the cap
+            return (dc * cap - d0 * y0) / (k + 1.0) + cap * (d1 - dc)
+        return cap * (dc - d0) + (d1 * y1 - dc * cap) / (k + 1.0)
+    dc = d0 + (cap - y0) / (y1 - y0) * (d1 - d0)  # a line
+    if y0 < cap:
+        return 0.5 * (y0 + cap) * (dc - d0) + cap * (d1 - dc)
+    return cap * (dc - d0) + 0.5 * (cap + y1) * (d1 - dc)
 
 
 class _Workspace:
