@@ -297,11 +297,13 @@ def steady_turn_table(v_left, v_right, chunk=CHUNK, **kwargs):
                                  *(np.asarray(kwargs[k], dtype=float) for k in names))
     flat = [a.ravel() for a in arrays]
     n = flat[0].size
-    parts = []
+    out = {}
     for start in range(0, n, chunk):
         sl = slice(start, start + chunk)
         args = dict(kwargs, **{k: a[sl] for k, a in zip(names, flat[2:])})
-        parts.append(steady_turn(flat[0][sl], flat[1][sl], **args).as_dict())
-    if not parts:
-        return {}
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        part = steady_turn(flat[0][sl], flat[1][sl], **args).as_dict()
+        if not out:  # each block goes straight into the table while it is still in the cache
+            out = {k: np.empty(n, dtype=np.asarray(v).dtype) for k, v in part.items()}
+        for k, v in part.items():
+            out[k][sl] = v
+    return out
