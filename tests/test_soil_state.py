@@ -269,6 +269,27 @@ def test_cells_serialise_exactly():
         np.testing.assert_array_equal(getattr(back, name), getattr(m.cells, name))
 
 
+@pytest.mark.parametrize("step", [(0.37, 0.6, 1.4, 225e3, 2.4, 3.3, 1.0),    # a shift of the cells
+                                  (0.37, -0.6, 1.4, 260e3, 2.4, 3.3, 1.0),   # a reversal, a load step
+                                  (0.37, 0.6, 1.4, 225e3, 2.4, 3.0, 1.0)])   # a new contact length
+def test_rollback_restores_the_cells_exactly_and_the_next_step_is_as_if_none_was_taken(step):
+    # what a refused FMU step relies on (the FMU calls checkpoint before and rollback after a refusal)
+    m, twin = model(), model()
+    for x in (m, twin):
+        x.start(0.6, 1.4, 225e3, 2.4, 3.3, 1.0)
+        x.step(0.21, 0.6, 1.4, 225e3, 2.4, 3.3, 1.0)
+    before = {name: np.copy(getattr(m.cells, name)) for name in ("f", "psi", "lead")}
+    m.checkpoint()
+    m.step(*step)
+    m.rollback()
+    for name, value in before.items():
+        np.testing.assert_array_equal(getattr(m.cells, name), value)
+    assert m.cells.L == 3.3
+    a, b = m.step(0.5, 0.7, 1.2, 225e3, 2.4, 3.3, 1.0), twin.step(0.5, 0.7, 1.2, 225e3, 2.4, 3.3, 1.0)
+    for name in OUT:
+        assert getattr(a, name) == getattr(b, name), name
+
+
 def _drive(slave, t0, n, h=0.1):
     out = []
     for k in range(n):
