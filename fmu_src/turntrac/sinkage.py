@@ -34,14 +34,17 @@ def contact_time(L, v_c, max_contact_time=np.inf):
     return xp.minimum(t, max_contact_time)
 
 
+def _phi_series(x):
+    """φ(x) by its Taylor series to x^5 (for x < _SERIES_X)."""
+    return x * x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x / 120.0)))
+
+
 def _phi(x):
     """φ(x) = x - 1 + e^(-x) ≥ 0, without cancellation for small x; φ(∞) = ∞."""
-    xp = namespace(x)
+    if isinstance(x, (float, int)):  # one number (a fresh soil cell of an FMU step)
+        return _phi_series(x) if x < _SERIES_X else x + math.expm1(-x)
     small = x < _SERIES_X
-    xs = xp.where(small, x, 0.0)
-    series = xs * xs * (0.5 - xs * (1.0 / 6.0 - xs * (1.0 / 24.0 - xs / 120.0)))
-    if xp.scalar:
-        return series if small else x + math.expm1(-x)
+    series = _phi_series(np.where(small, x, 0.0))
     if small.all():
         return series
     with np.errstate(invalid="ignore", over="ignore"):

@@ -55,6 +55,13 @@ def fresh_fields(age, speed, sigma, soil, T):
     return zk, age, speed * age, q
 
 
+def _trapezoid_mean(psi, z0, z1, inner, zn, zt, dxi, L):
+    """(1/L)∫z over the contact length by the trapezoid rule on the grid 0, ψ, ψ + Δξ, ..., L: z0 at the
+    leading end, z1 and zn at the first and last cell, zt at the trailing end, ``inner`` the sum of the
+    cells' values."""
+    return (0.5 * psi * (z0 + z1) + dxi * (inner - 0.5 * (z1 + zn)) + 0.5 * (dxi - psi) * (zn + zt)) / L
+
+
 class _PowerLawQuadrature:
     """∫ min(y, cap) dd along the rows of ``y`` (2, M), with y interpolated by a power law y ∝ d^k in each
     interval, over the distances ``d`` (2, M) behind the leading end held in row 0 of its work array.
@@ -337,30 +344,32 @@ class SoilCells:
         """
         ws = self._workspace()
         dxi, L = ws.dxi, self.L
-        weights = [1.0 - psi / dxi for psi in self.psi.tolist()]  # (Δξ - ψ)/Δξ: extrapolation to L
+        psi0, psi1 = self.psi.tolist()
+        w0, w1 = 1.0 - psi0 / dxi, 1.0 - psi1 / dxi  # (Δξ - ψ)/Δξ: extrapolation to the trailing end
         z = ws.z
         np.add(ws.zk, sigma / soil.E1_tilde, z)  # (its trailing-end column is not used)
-        # mean sinkage, trapezoid rule: intervals ψ, Δξ (N-1 times), Δξ - ψ
-        inner = np.add.reduce(ws.z_cells, 1).tolist()
-        mean, rut = [], []
-        for psi, w, (z0, z1), (zb, zn), s in zip(self.psi.tolist(), weights, ws.z_head.tolist(),
-                                                 ws.z_last.tolist(), inner):
-            zt = zn + (zn - zb) * w
-            mean.append((0.5 * psi * (z0 + z1) + dxi * (s - 0.5 * (z1 + zn)) + 0.5 * (dxi - psi) * (zn + zt)) / L)
-            rut.append(zt)
+        # mean sinkage, trapezoid rule: intervals ψ, Δξ (N-1 times), Δξ - ψ (both crawlers written out:
+        # a loop costs more than these few numbers)
+        s0, s1 = np.add.reduce(ws.z_cells, 1).tolist()
+        (z00, z01), (z10, z11) = ws.z_head.tolist()
+        (zb0, zn0), (zb1, zn1) = ws.z_last.tolist()
+        rut = [zn0 + (zn0 - zb0) * w0, zn1 + (zn1 - zb1) * w1]
+        mean = [_trapezoid_mean(psi0, z00, z01, s0, zn0, rut[0], dxi, L),
+                _trapezoid_mean(psi1, z10, z11, s1, zn1, rut[1], dxi, L)]
         if reading.sinkage == "time_integral":
-            Z = [qn + (qn - qb) * w for (qb, qn), w in zip(ws.q_last.tolist(), weights)]
+            (qb0, qn0), (qb1, qn1) = ws.q_last.tolist()
+            Z = [qn0 + (qn0 - qb0) * w0, qn1 + (qn1 - qb1) * w1]
         else:
             Z = mean
         R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
         if reading.resistance_speed == "crawler":
             tau = shear_stress(ws.shear, ws.age, z, soil, out=ws.eq2)  # Eq (2); its trailing column next
             (tb0, tn0), (tb1, tn1) = ws.tau_last.tolist()
-            w0, w1 = weights
             tau[0, -1], tau[1, -1] = max(tn0 + (tn0 - tb0) * w0, 0.0), max(tn1 + (tn1 - tb1) * w1, 0.0)
             cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
             ws.distances()
-            R = [b * x if uc != 0.0 else 0.0 for x, uc in zip(ws.quadrature(tau, cap).tolist(), u)]
+            r0, r1 = ws.quadrature(tau, cap).tolist()
+            R = [b * r0 if u[0] != 0.0 else 0.0, b * r1 if u[1] != 0.0 else 0.0]
         return Z, mean, rut, R
 
     def _fill_trailing_end(self):
