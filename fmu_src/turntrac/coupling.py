@@ -134,10 +134,12 @@ def ground_forces(u, w, omega, thrust_left, thrust_right, B, L, F_T_left, F_T_ri
     k_l = dT_l - R_left * ds_l / eps_speed
     k_r = dT_r - R_right * ds_r / eps_speed
     long_l, long_r = T_l + res_l, T_r + res_r
-    J = None if not jacobian else [[0.0, -F_T_left * di0_w - F_T_right * di0_w, -F_T_left * di0_om - F_T_right * di0_om],
-         [k_l + k_r, 0.0, k_l * x_l + k_r * x_r],
-         [x_l * k_l + x_r * k_r, F_T_left * di1_w + F_T_right * di1_w,
-          x_l * x_l * k_l + F_T_left * di1_om + x_r * x_r * k_r + F_T_right * di1_om]]
+    J = None
+    if jacobian:
+        J = [[0.0, -F_T_left * di0_w - F_T_right * di0_w, -F_T_left * di0_om - F_T_right * di0_om],
+             [k_l + k_r, 0.0, k_l * x_l + k_r * x_r],
+             [x_l * k_l + x_r * k_r, F_T_left * di1_w + F_T_right * di1_w,
+              x_l * x_l * k_l + F_T_left * di1_om + x_r * x_r * k_r + F_T_right * di1_om]]
     return ([(T_l, res_l, f_l, m_l, dT_l), (T_r, res_r, f_r, m_r, dT_r)],
             (f_l + f_r, long_l + long_r, (x_l * long_l + m_l) + (x_r * long_r + m_r)), J)
 

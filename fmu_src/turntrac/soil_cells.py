@@ -71,9 +71,9 @@ class _PowerLawQuadrature:
     second-order accurate elsewhere, where the trapezoid rule would be first-order near the leading end
     of a slow crawler (τ rises from 0 to the cap within a cell or two) and would ripple as the cap's kink
     moves through the grid. An interval in which y crosses the cap is split where its interpolant crosses
-    (:func:`_crossing_area`). The first interval (from d = 0, where y = 0) takes the exponent of the next;
-    intervals where a power law does not fit (y = 0 or d = 0 at an end, k <= -0.9) fall back to the
-    trapezoid rule.
+    (:func:`_crossing_area`). An interval from d = 0 (where y = 0: the first, and the second too when the
+    first cell lies at the leading end, ψ = 0) takes the exponent of the next; intervals where a power
+    law does not fit otherwise (y = 0 at an end, k <= -0.9) fall back to the trapezoid rule.
 
     Every buffer and view is made once: a numpy view costs about as much as a small ufunc call.
     """
