@@ -290,6 +290,32 @@ def test_rollback_restores_the_cells_exactly_and_the_next_step_is_as_if_none_was
         assert getattr(a, name) == getattr(b, name), name
 
 
+def test_random_histories_are_accepted_with_finite_outputs_within_their_ranges():
+    # speeds with stops, reversals and spins, load and contact-length changes, steps of 10 ms to 5 min,
+    # coarse and fine grids, both readings, both starts (fixed seed). Found by this test, in the code
+    # before it: the cap crossing divided by zero and overflowed (a float power) at small cell counts
+    # after an undisturbed start, and as printed the Eq (7) number went negative at the trailing end
+    # after a reversal (its extrapolation from a profile falling steeply towards the trailing end)
+    rng = np.random.default_rng(7)
+    for case in range(40):
+        n = int(rng.choice([2, 3, 5, 17, 50]))
+        reading = AS_PRINTED if rng.random() < 0.4 else CONSISTENT
+        m = model(reading, n_cells=n, start_undisturbed=bool(rng.random() < 0.4))
+        m.start(0.6, 1.4, 225e3, 2.4, 3.3, 1.0)
+        for k in range(60):
+            vl = 0.0 if rng.random() < 0.2 else float(rng.uniform(-1.5, 1.5))
+            vr = float(rng.uniform(-1.5, 1.5))
+            W = float(rng.uniform(1.5e5, 3e5))
+            L = 3.3 if rng.random() < 0.8 else float(rng.uniform(2.5, 4.0))
+            h = float(rng.choice([0.01, 0.1, 1.0, 10.0, 300.0]))
+            res = m.step(h, vl, vr, W, 2.4, L, 1.0)
+            where = (case, k, n, reading.name)
+            for name in OUT:
+                assert math.isfinite(getattr(res, name)), (where, name)
+            for name in ("Z_left", "Z_right", "R_left", "R_right", "rut_left", "rut_right"):
+                assert getattr(res, name) >= 0.0, (where, name, getattr(res, name))
+
+
 def _drive(slave, t0, n, h=0.1):
     out = []
     for k in range(n):

@@ -148,10 +148,12 @@ def _crossing_area(d, y, c, j, cap):
     i = 1 if d0 == 0.0 and len(ds) == 3 else 0  # the interval whose exponent is taken
     (di, di1), (yi, yi1) = ds[i:i + 2], ys[i:i + 2]
     k = math.nan
-    if yi > 0.0 and yi1 > 0.0 and di > 0.0:
+    if yi > 0.0 and yi1 > 0.0 and 0.0 < di < di1:
         k = math.log(yi1 / yi) / math.log(di1 / di)
     if math.isfinite(k) and k > -0.9:  # the power law through (d0, y0) and (d1, y1): ∫ = Δ(d y)/(k + 1)
-        dc = min(max(d1 * (cap / y1) ** (1.0 / k), d0), d1)
+        # where it reaches the cap, d1 (cap/y1)^(1/k), within [d0, d1]: in logarithms (no overflow for k -> 0)
+        e = math.log(cap / y1) / k if k != 0.0 else (0.0 if cap == y1 else math.copysign(math.inf, cap - y1))
+        dc = max(d1 * math.exp(e), d0) if e < 0.0 else d1
         if y0 < cap:  # rising through the cap
             return (dc * cap - d0 * y0) / (k + 1.0) + cap * (d1 - dc)
         return cap * (dc - d0) + (d1 * y1 - dc * cap) / (k + 1.0)
@@ -353,12 +355,15 @@ class SoilCells:
         s0, s1 = np.add.reduce(ws.z_cells, 1).tolist()
         (z00, z01), (z10, z11) = ws.z_head.tolist()
         (zb0, zn0), (zb1, zn1) = ws.z_last.tolist()
-        rut = [zn0 + (zn0 - zb0) * w0, zn1 + (zn1 - zb1) * w1]
+        # (each extrapolation kept within the field's bounds: z >= σ/Ẽ1, q >= 0, τ >= 0; a profile that
+        # falls steeply towards the trailing end, as after a reversal, would overshoot them)
+        z_min = sigma / soil.E1_tilde
+        rut = [max(zn0 + (zn0 - zb0) * w0, z_min), max(zn1 + (zn1 - zb1) * w1, z_min)]
         mean = [_trapezoid_mean(psi0, z00, z01, s0, zn0, rut[0], dxi, L),
                 _trapezoid_mean(psi1, z10, z11, s1, zn1, rut[1], dxi, L)]
         if reading.sinkage == "time_integral":
             (qb0, qn0), (qb1, qn1) = ws.q_last.tolist()
-            Z = [qn0 + (qn0 - qb0) * w0, qn1 + (qn1 - qb1) * w1]
+            Z = [max(qn0 + (qn0 - qb0) * w0, 0.0), max(qn1 + (qn1 - qb1) * w1, 0.0)]
         else:
             Z = mean
         R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
@@ -374,14 +379,14 @@ class SoilCells:
 
     def _fill_trailing_end(self):
         """Column N+1 of the fields: linear extrapolation from the last two cells to the trailing end,
-        Δξ - ψ beyond the last (age and shear kept >= 0). Under a crawler moving steadily age and shear
-        are linear in the distance, so this is exact for them."""
+        Δξ - ψ beyond the last (every field kept >= 0). Under a crawler moving steadily age and shear are
+        linear in the distance, so this is exact for them."""
         f, dxi = self.f, self.L / self.n
         w = [1.0 - psi / dxi for psi in self.psi.tolist()]  # (Δξ - ψ)/Δξ
         for k, rows in enumerate(f[:, :, -3:-1].tolist()):
             for c, ((a, b), wc) in enumerate(zip(rows, w)):
                 x = b + (b - a) * wc
-                f[k, c, -1] = x if k == ZK or k == Q or x > 0.0 else 0.0
+                f[k, c, -1] = x if x > 0.0 else 0.0
 
     # --- changes of the contact length, and FMU state -------------------------------------------
     def remap(self, L):
