@@ -171,10 +171,8 @@ _INPUTS, _OUTPUTS = tuple(_INPUTS), tuple(_OUTPUTS)
 _REAL_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Real")
 _BOOLEAN_OUTPUTS = tuple(s.name for s in _OUTPUTS if s.kind == "Boolean")
 _ALL_REAL_OUTPUTS = _REAL_OUTPUTS + _COUPLING_OUTPUTS  # in the order _publish computes them
-_COUPLING_TABLE = range_table(VEHICLE_RANGES, _COUPLING_INPUTS)
-_STEP_TABLE = range_table(VEHICLE_RANGES, _INPUTS + _COUPLING_INPUTS)
-_GET_STEP_INPUTS = attrgetter(*_INPUTS, *_COUPLING_INPUTS)
-_GET_INPUTS, _GET_COUPLING_INPUTS = attrgetter(*_INPUTS), attrgetter(*_COUPLING_INPUTS)
+_INPUT_TABLE = range_table(VEHICLE_RANGES, _INPUTS + _COUPLING_INPUTS)
+_GET_ALL_INPUTS = attrgetter(*_INPUTS, *_COUPLING_INPUTS)
 _GET_REAL_OUTPUTS, _GET_BOOLEAN_OUTPUTS = attrgetter(*_REAL_OUTPUTS), attrgetter(*_BOOLEAN_OUTPUTS)
 _N_CELLS_RANGE = next((s.min, s.max) for s in VARIABLES if s.name == "n_cells")
 
@@ -215,16 +213,14 @@ class TerrainTrack(FastRealAccess, Fmi2Slave):
                             K_shear=float(self.K_shear), eps_slide=float(self.eps_slide),
                             eps_speed=float(self.eps_speed), soil_model=int(self.soil_model))
 
-    def _inputs(self):
-        return tuple(map(float, _GET_INPUTS(self)))
-
-    def _coupling_inputs(self):
-        """The coupling inputs (belt speeds, w, yaw rate), each checked against its range."""
-        return check_ranges(_COUPLING_TABLE, tuple(map(float, _GET_COUPLING_INPUTS(self))))
+    def _checked_inputs(self):
+        """(vehicle inputs, coupling inputs) as floats, every one checked against its range in one pass."""
+        values = check_ranges(_INPUT_TABLE, tuple(map(float, _GET_ALL_INPUTS(self))))
+        return values[:6], values[6:]
 
     def _publish(self, model, result, inputs, coupling):
         """Write the steady/soil outputs and the coupling forces at the coupling inputs ``coupling``
-        (checked by :meth:`_coupling_inputs`) for the vehicle inputs ``inputs``.
+        for the vehicle inputs ``inputs`` (both checked by :meth:`_checked_inputs`).
 
         Every value is computed and checked finite before the first is written: a refused step leaves
         all outputs as they were."""
@@ -274,8 +270,7 @@ class TerrainTrack(FastRealAccess, Fmi2Slave):
         """Check the parameters and the inputs, start the soil state and publish the outputs."""
         self._check_parameters()
         model = self._new_model()
-        coupling = self._coupling_inputs()
-        inputs = self._inputs()
+        inputs, coupling = self._checked_inputs()
         self._publish(model, model.start(*inputs), inputs, coupling)
         self._model = model
 
@@ -314,9 +309,7 @@ class TerrainTrack(FastRealAccess, Fmi2Slave):
             if self._model is None:  # not started: the initial inputs or parameters were refused
                 self._start()
                 return True
-            # every input checked in one pass, before the soil state moves
-            values = check_ranges(_STEP_TABLE, tuple(map(float, _GET_STEP_INPUTS(self))))
-            inputs, coupling = values[:6], values[6:]
+            inputs, coupling = self._checked_inputs()  # before the soil state moves
             model = self._model
             model.checkpoint()
             try:
