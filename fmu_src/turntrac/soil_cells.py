@@ -274,15 +274,16 @@ class SoilCells:
         T = kelvin_time(soil, reading)
         zk_eq = sigma / soil.E2_tilde
         decay, gain = math.exp(-dt / T), -math.expm1(-dt / T)  # e^(-dt/T), 1 - e^(-dt/T)
-        zk = ws.zk  # whole rows (contiguous); the trailing-end column is refilled before it is read
+        zk = ws.zk  # whole rows (contiguous); the outputs do not read the trailing-end column (they
+        # extrapolate there from the last two cells), and a remap refills it
         if reading.sinkage == "time_integral":
             ws.q += (sigma / soil.E1_tilde + zk_eq) * dt + (zk - zk_eq) * (T * gain)
         # exact Kelvin creep (Eq 1) for a load held over dt, zk_eq + (zk - zk_eq) e^(-dt/T), written as
         # zk e^(-dt/T) + zk_eq (1 - e^(-dt/T)): no cancellation in the young cells, where zk << zk_eq
         zk *= decay
         zk += zk_eq * gain
-        # age + dt, shear + |u| dt (whole rows: the leading-end column is reset below for a moving crawler,
-        # the trailing-end column refilled before it is read; a crawler at rest is not sheared)
+        # age + dt, shear + |u| dt (whole rows: the leading-end column is reset below for a moving crawler;
+        # a crawler at rest is not sheared)
         uf = float(u[0]), float(u[1])
         inc = ws.inc_flat
         inc[0] = inc[1] = dt
@@ -381,7 +382,7 @@ class SoilCells:
         """Column N+1 of the fields: linear extrapolation from the last two cells to the trailing end,
         Δξ - ψ beyond the last (every field kept >= 0). Under a crawler moving steadily age and shear are
         linear in the distance, so this is exact for them."""
-        f, dxi = self.f, self.L / self.n
+        f, dxi = self.f, self.dxi
         w = [1.0 - psi / dxi for psi in self.psi.tolist()]  # (Δξ - ψ)/Δξ
         for k, rows in enumerate(f[:, :, -3:-1].tolist()):
             for c, ((a, b), wc) in enumerate(zip(rows, w)):
