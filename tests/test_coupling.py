@@ -150,9 +150,8 @@ def _settled(res):
 def test_ideal_law_settles_at_the_steady_tractions(fmus, radius):
     res = turn(setup(fmus), radius=radius, speed=1.0, duration=20.0)
     last, tail = _settled(res)
-    # settled: the thrusts no longer drift (what remains is the ripple of the soil cells' grid moving
-    # through the quadrature, about 1e-6 at the default cell count: three orders below the comparison)
-    assert np.ptp(tail["thrust_right"]) < 1e-5 * abs(last["thrust_right"])
+    # settled: the thrusts no longer change
+    assert np.ptp(tail["thrust_right"]) < 1e-6 * abs(last["thrust_right"])
     for side in ("left", "right"):
         assert last[f"thrust_{side}"] == pytest.approx(last[f"F_{side}"], rel=1e-3), side
     # and those are the steady formulas (package, closed form) at the kinematics reached
