@@ -35,7 +35,7 @@ def turn_radius(v, omega, xp=None):
     """
     xp = namespace(v, omega) if xp is None else xp
     big = xp.abs(v) >= R_STRAIGHT * xp.abs(omega)  # |r'| >= R_STRAIGHT, including ω = 0
-    sign = xp.where(v < 0.0, -1.0, 1.0) * xp.where(omega < 0.0, -1.0, 1.0)
+    sign = xp.where((v < 0.0) != (omega < 0.0), -1.0, 1.0)  # the sign of v·ω (+1 when either is 0)
     r = xp.where(big, sign * R_STRAIGHT, v / xp.where(big, 1.0, omega))
     return xp.where(omega == 0.0, R_STRAIGHT, r)
 
@@ -44,7 +44,7 @@ def curvature(v, omega, xp=None):
     """Signed path curvature 1/r' = ω/v [1/m]: 0 on a straight line, ±CURVATURE_MAX in a spin turn."""
     xp = namespace(v, omega) if xp is None else xp
     big = xp.abs(omega) >= CURVATURE_MAX * xp.abs(v)  # includes v = 0
-    sign = xp.where(v < 0.0, -1.0, 1.0) * xp.where(omega < 0.0, -1.0, 1.0)
+    sign = xp.where((v < 0.0) != (omega < 0.0), -1.0, 1.0)  # the sign of v·ω (+1 when either is 0)
     k = xp.where(big, sign * CURVATURE_MAX, omega / xp.where(big, 1.0, v))
     return xp.where(omega == 0.0, 0.0, k)
 

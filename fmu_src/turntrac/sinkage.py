@@ -28,6 +28,8 @@ def contact_time(L, v_c, max_contact_time=np.inf):
 
     ``inf`` for a crawler at rest unless a bound is given.
     """
+    if type(v_c) is float and type(L) is float:  # one operating point (an FMU step): the same, on floats
+        return min(L / abs(v_c), max_contact_time) if v_c != 0.0 else max_contact_time
     xp = namespace(L, v_c)
     speed = xp.abs(v_c)
     t = xp.where(speed > 0.0, L / xp.where(speed > 0.0, speed, 1.0), xp.inf)

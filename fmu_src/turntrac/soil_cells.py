@@ -177,6 +177,7 @@ class _Workspace:
         self.inc = np.zeros((2, 2, 1))  # increments of age and shear over a step, per crawler
         self.inc_flat = self.inc.reshape(4)
         self.leading = (f[:, 0, 0], f[:, 1, 0])      # the point at the leading end, per crawler
+        self.leading_both = f[:, :, 0]
         self.cells = (f[:, 0, 1:-1], f[:, 1, 1:-1])  # the cells, per crawler
         self.entry = (f[:, 0, 1], f[:, 1, 1])        # the fields of the cell nearest the leading end
         # a shift by one cell, per crawler: cells 0..N-2 move to 1..N-1 (numpy copies overlapping views safely)
@@ -291,6 +292,11 @@ class SoilCells:
         ws.age_shear += ws.inc
         dxi, n = ws.dxi, self.n
         psi, lead = self.psi, self.lead
+        # the soil at the leading end of a moving crawler is fresh (both crawlers in one call, usually)
+        if uf[0] != 0.0 and uf[1] != 0.0:
+            ws.leading_both.fill(0.0)
+        elif uf[0] != 0.0 or uf[1] != 0.0:
+            ws.leading[0 if uf[0] != 0.0 else 1].fill(0.0)
         for c in (0, 1):
             uc = uf[c]
             if uc == 0.0:
@@ -302,7 +308,6 @@ class SoilCells:
                 cells[:] = cells[:, ::-1].copy()
                 psi[c] = dxi - psi.item(c)
                 lead[c] = direction
-            ws.leading[c].fill(0.0)  # the soil at the leading end of a moving crawler is fresh
             moved = psi.item(c) + speed * dt
             k = math.floor(moved / dxi)
             psi_c = max(moved - k * dxi, 0.0)
@@ -422,18 +427,16 @@ class SoilCells:
         needs, cheaper than :meth:`copy` (no new arrays, and the workspace stays valid)."""
         saved = self._saved
         if saved is None or saved[0].shape != self.f.shape:
-            saved = self._saved = (np.empty_like(self.f), np.empty(2), np.empty(2), [self.L])
+            saved = self._saved = [np.empty_like(self.f), None]
         saved[0][...] = self.f
-        saved[1][...] = self.psi
-        saved[2][...] = self.lead
-        saved[3][0] = self.L
+        saved[1] = (*self.psi.tolist(), *self.lead.tolist(), self.L)  # (floats: cheaper than two arrays)
 
     def rollback(self):
         """Back to the state of the last :meth:`checkpoint` (in place)."""
-        f, psi, lead, (L,) = self._saved
+        f, (psi0, psi1, lead0, lead1, L) = self._saved
         self.f[...] = f
-        self.psi[...] = psi
-        self.lead[...] = lead
+        self.psi[0], self.psi[1] = psi0, psi1
+        self.lead[0], self.lead[1] = lead0, lead1
         self.L = L
 
     @classmethod

@@ -6,6 +6,7 @@ quantity as arrays, per side (left/right) and in the paper's notation (inner/out
 """
 
 from dataclasses import dataclass, fields
+from operator import attrgetter
 
 import numpy as np
 
@@ -55,44 +56,8 @@ class SteadyTurn:
     traction_feasible: np.ndarray  # bool: |F_left|, |F_right| ≤ F_available
     feasible: np.ndarray           # bool: both checks hold
 
-    def _pick(self, left, right, inner):
-        li = self.left_inner
-        if type(li) is bool:  # one operating point
-            return left if li == inner else right
-        return namespace(left, right, li).where(li == inner, left, right)
-
-    # paper notation: inner / outer by the turn direction
-    @property
-    def F_i(self):
-        return self._pick(self.F_left, self.F_right, True)
-
-    @property
-    def F_o(self):
-        return self._pick(self.F_left, self.F_right, False)
-
-    @property
-    def Z_i(self):
-        return self._pick(self.Z_left, self.Z_right, True)
-
-    @property
-    def Z_o(self):
-        return self._pick(self.Z_left, self.Z_right, False)
-
-    @property
-    def R_i(self):
-        return self._pick(self.R_left, self.R_right, True)
-
-    @property
-    def R_o(self):
-        return self._pick(self.R_left, self.R_right, False)
-
-    @property
-    def F_T_i(self):
-        return self._pick(self.F_T_left, self.F_T_right, True)
-
-    @property
-    def F_T_o(self):
-        return self._pick(self.F_T_left, self.F_T_right, False)
+    # paper notation, inner / outer by the turn direction: the properties F_i, F_o, Z_i, Z_o, R_i, R_o, F_T_i
+    # and F_T_o, made by _paper_notation below
 
     def as_dict(self):
         """Every field and the paper-notation properties, as a dict of arrays."""
@@ -100,6 +65,25 @@ class SteadyTurn:
         for name in ("F_i", "F_o", "Z_i", "Z_o", "R_i", "R_o", "F_T_i", "F_T_o"):
             out[name] = getattr(self, name)
         return out
+
+
+def _paper_notation(left, right, inner):
+    """A property of :class:`SteadyTurn`: the field ``left`` or ``right``, whichever crawler is the inner one
+    (``inner`` True) or the outer one (False). One Python call per read: the FMU reads six every step."""
+    get_left, get_right = attrgetter(left), attrgetter(right)
+
+    def pick(self):
+        li = self.left_inner
+        if type(li) is bool:  # one operating point
+            return get_left(self) if li is inner else get_right(self)
+        return np.where(li == inner, get_left(self), get_right(self))
+    return property(pick, doc=f"{left} or {right}: the {'inner' if inner else 'outer'} crawler's")
+
+
+for _name, _left, _right in (("F", "F_left", "F_right"), ("Z", "Z_left", "Z_right"), ("R", "R_left", "R_right"),
+                             ("F_T", "F_T_left", "F_T_right")):
+    setattr(SteadyTurn, f"{_name}_i", _paper_notation(_left, _right, True))
+    setattr(SteadyTurn, f"{_name}_o", _paper_notation(_left, _right, False))
 
 
 def crawler_speeds(v, r_turn, B):
@@ -214,15 +198,17 @@ def printed_motion_resistance(v, b, L, p, soil, reading):
 
 
 def turning_forces(v_left, v_right, W, B, L, b, S0, soil, reading, mass, Z_left, Z_right, R_left, R_right,
-                   rut_left, rut_right, t_left, t_right, soil_model=RHEOLOGICAL):
+                   rut_left, rut_right, t_left, t_right, soil_model=RHEOLOGICAL, xp=None):
     """Kinematics, pushing resistance, centrifugal force and equilibrium (Eqs 3-6, 9-13, SPEC §8 checks)
     for given sinkages and motion resistances of the crawlers.
 
     The steady model (:func:`steady_turn`) and the soil-state model feed this with their own Z_c
     (sinkage, m) and R_c (magnitude of the motion resistance, N). Plain floats give floats (fast, one
-    operating point); arrays give arrays.
+    operating point); arrays give arrays. ``xp``: the caller's :func:`turntrac.xp.namespace` of the values,
+    if it knows it (saves finding it again).
     """
-    xp = namespace(v_left, v_right, W, B, L, S0, Z_left, Z_right, R_left, R_right, 0.0 if mass is None else mass)
+    if xp is None:
+        xp = namespace(v_left, v_right, W, B, L, S0, Z_left, Z_right, R_left, R_right, 0.0 if mass is None else mass)
     m = W / G if mass is None else xp.where(mass > 0.0, mass, W / G)
 
     # kinematics, Eqs (3)-(5)
@@ -246,10 +232,8 @@ def turning_forces(v_left, v_right, W, B, L, b, S0, soil, reading, mass, Z_left,
     R_left, R_right = xp.abs(R_left_s), xp.abs(R_right_s)
 
     # paper notation
-    F_T_i = xp.where(left_inner, F_T_left, F_T_right)
-    F_T_o = xp.where(left_inner, F_T_right, F_T_left)
-    R_i_s = xp.where(left_inner, R_left_s, R_right_s)
-    R_o_s = xp.where(left_inner, R_right_s, R_left_s)
+    F_T_i, F_T_o = xp.swap(left_inner, F_T_left, F_T_right)
+    R_i_s, R_o_s = xp.swap(left_inner, R_left_s, R_right_s)
 
     # centrifugal components and pole shift, Eqs (9)-(10) and row 2 of Eq (11)
     F_cx, _ = centrifugal_components(m, v, omega, r_turn, S0, 0.0, reading, xp)
@@ -261,23 +245,18 @@ def turning_forces(v_left, v_right, W, B, L, b, S0, soil, reading, mass, Z_left,
     # moment and tractions, rows 1 and 3 of Eq (11), Eqs (12)-(13)
     M_r = resisting_moment(F_T_i, F_T_o, L, s0, turning, reading, xp)
     F_i, F_o = crawler_tractions(F_cy, R_i_s, R_o_s, M_r, F_cx, S0, B, direction, reading)
-    F_left = xp.where(left_inner, F_i, F_o)
-    F_right = xp.where(left_inner, F_o, F_i)
+    F_left, F_right = xp.swap(left_inner, F_i, F_o)
 
     # checks of SPEC §8
     p = sinkage.ground_pressure(W, b, L)
     F_available = b * L * shear_strength(p, soil)
     traction_feasible = xp.logical_and(xp.abs(F_left) <= F_available, xp.abs(F_right) <= F_available)
 
-    return SteadyTurn(
-        v=v, omega=omega, r_turn=r_turn, curvature=kinematics.curvature(v, omega, xp),
-        left_inner=left_inner, p=p, t_left=t_left, t_right=t_right, Z_left=Z_left, Z_right=Z_right,
-        rut_left=rut_left, rut_right=rut_right,
-        F_T_left=F_T_left, F_T_right=F_T_right, R_left=R_left, R_right=R_right, F_cx=F_cx, F_cy=F_cy,
-        s0=s0, M_r=M_r, F_left=F_left, F_right=F_right, F_available=F_available,
-        lateral_feasible=lateral_feasible, traction_feasible=traction_feasible,
-        feasible=xp.logical_and(lateral_feasible, traction_feasible),
-    )
+    # (positional: a third of the cost of 26 keywords, which the FMU pays every step; the order of the fields)
+    return SteadyTurn(v, omega, r_turn, kinematics.curvature(v, omega, xp), left_inner, p, t_left, t_right, Z_left,
+                      Z_right, rut_left, rut_right, F_T_left, F_T_right, R_left, R_right, F_cx, F_cy, s0, M_r, F_left,
+                      F_right, F_available, lateral_feasible, traction_feasible,
+                      xp.logical_and(lateral_feasible, traction_feasible))
 
 
 #: Points per block in :func:`steady_turn_table`: blocks of this size stay in the processor's cache,

@@ -14,6 +14,7 @@ from .sinkage import contact_time, ground_pressure
 from .soil_cells import N_CELLS, SoilCells
 from .classical import RHEOLOGICAL
 from .steady import check_soil_model, printed_motion_resistance, steady_turn, turning_forces
+from .xp import SCALAR
 
 
 class TerrainModel:
@@ -52,6 +53,7 @@ class TerrainModel:
         # the classical baselines have no time in their sinkage: they are algebraic
         self.soil_state = self.soil_state and self.soil_model == RHEOLOGICAL
         self.cells = None
+        self._laws_key = self._laws = None  # the thrust laws of the last ground_forces, and their arguments
 
     def check(self, v_left, v_right, W, B, L, b):
         check_vehicle(v_left, v_right, W, B, L, b, self.S0, 0.0 if self.mass is None else self.mass)
@@ -104,10 +106,10 @@ class TerrainModel:
         else:
             R_left, R_right = R
         mc = self.reading.max_contact_time
-        # (the cells' outputs are lists of floats: the scalar path of turning_forces)
+        # (the cells' outputs are lists of floats, the inputs of one step numbers: the scalar path of turning_forces)
         return turning_forces(v_left, v_right, W, B, L, b, self.S0, self.soil, self.reading, self.mass,
                               Z[0], Z[1], R_left, R_right, rut[0], rut[1],
-                              contact_time(L, v_left, mc), contact_time(L, v_right, mc))
+                              contact_time(L, v_left, mc), contact_time(L, v_right, mc), xp=SCALAR)
 
     def ground_forces(self, res, belt_left, belt_right, w, yaw_rate, W, B, L, b, jacobian=True):
         """Forces on the coupled vehicle (SPEC §11) at the current crawler speeds (from ``res``, the
@@ -115,17 +117,23 @@ class TerrainModel:
         commanded. Sinkage (through F_T) and the motion resistance come from the same model as the
         steady outputs. Returns (per_crawler, (Fx, Fy, Mz), jacobian); see :mod:`turntrac.coupling`
         (the Jacobian is None unless ``jacobian``)."""
+        key = (belt_left, belt_right, W, L, b)
+        if key != self._laws_key:  # (the laws of the last step kept: belts and geometry change seldom)
+            self._laws_key, self._laws = key, self._thrust_laws(belt_left, belt_right, W, L, b)
+        laws, slopes = self._laws
+        return coupling.ground_forces(res.v, w, yaw_rate, *laws, B, L, res.F_T_left, res.F_T_right, res.R_left,
+                                      res.R_right, self.eps_slide, self.eps_speed, slopes, jacobian)
+
+    def _thrust_laws(self, belt_left, belt_right, W, L, b):
+        """((left law, right law), their slopes dT/du or None): the thrust laws of the crawlers for the
+        belt speeds, as functions of the crawler's ground speed."""
         if self.thrust_law == coupling.IDEAL:
             k = self.k_ideal
             laws = partial(coupling.thrust_ideal, belt_left, k_s=k), partial(coupling.thrust_ideal, belt_right, k_s=k)
-            slopes = (-k, -k)  # dT/du of k (belt - u), exactly
-        else:
-            T_max = b * L * shear_strength(W / (2.0 * b * L), self.soil)
-            laws = tuple(partial(coupling.thrust_janosi, belt, T_max=T_max, L=L, K=self.K_shear, v_eps=self.eps_speed)
-                         for belt in (belt_left, belt_right))
-            slopes = None
-        return coupling.ground_forces(res.v, w, yaw_rate, *laws, B, L, res.F_T_left, res.F_T_right, res.R_left,
-                                      res.R_right, self.eps_slide, self.eps_speed, slopes, jacobian)
+            return laws, (-k, -k)  # dT/du of k (belt - u), exactly
+        T_max = b * L * shear_strength(W / (2.0 * b * L), self.soil)
+        return tuple(partial(coupling.thrust_janosi, belt, T_max=T_max, L=L, K=self.K_shear, v_eps=self.eps_speed)
+                     for belt in (belt_left, belt_right)), None
 
     def get_state(self):
         return None if self.cells is None else self.cells.to_dict()

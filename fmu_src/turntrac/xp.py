@@ -3,7 +3,8 @@
 The equations of this package are written against a small namespace of elementary functions. For
 plain Python numbers :func:`namespace` returns :data:`SCALAR` (the ``math`` module: about 50 ns a call,
 what an FMU step needs); for anything else it returns numpy (vectorised sweeps). Both give the same
-numbers: IEEE-754 arithmetic is the same, and the functions used here are correctly rounded or
+numbers (``swap(cond, a, b)``, the pair (a, b) where ``cond`` holds and (b, a) elsewhere, is the one
+function numpy lacks): IEEE-754 arithmetic is the same, and the functions used here are correctly rounded or
 faithfully rounded in both libraries (the tests compare the two paths).
 """
 
@@ -19,6 +20,14 @@ def _where(cond, a, b):
     return a if cond else b
 
 
+def _swap(cond, a, b):
+    return (a, b) if cond else (b, a)
+
+
+def _np_swap(cond, a, b):
+    return np.where(cond, a, b), np.where(cond, b, a)
+
+
 def _sign(x):
     return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
 
@@ -28,7 +37,7 @@ def _clip(x, lo, hi):
 
 
 SCALAR = SimpleNamespace(
-    where=_where, sign=_sign, abs=abs, minimum=min, maximum=max, clip=_clip,
+    where=_where, swap=_swap, sign=_sign, abs=abs, minimum=min, maximum=max, clip=_clip,
     exp=math.exp, expm1=math.expm1, log=math.log, sqrt=math.sqrt, tan=math.tan, arctan=math.atan,
     cos=math.cos, sin=math.sin,
     hypot=math.hypot, isfinite=math.isfinite, inf=math.inf, pi=math.pi,
@@ -37,7 +46,7 @@ SCALAR = SimpleNamespace(
 )
 
 NUMPY = SimpleNamespace(
-    where=np.where, sign=np.sign, abs=np.abs, minimum=np.minimum, maximum=np.maximum, clip=np.clip,
+    where=np.where, swap=_np_swap, sign=np.sign, abs=np.abs, minimum=np.minimum, maximum=np.maximum, clip=np.clip,
     exp=np.exp, expm1=np.expm1, log=np.log, sqrt=np.sqrt, tan=np.tan, arctan=np.arctan,
     cos=np.cos, sin=np.sin,
     hypot=np.hypot, isfinite=np.isfinite, inf=np.inf, pi=np.pi,
