@@ -237,9 +237,11 @@ class TerrainTrack(FastRealAccess, Fmi2Slave):
                                                                          inputs + tuple(coupling)))
                              + "; the step is refused and the state kept")
         d = self.__dict__
-        # (one operating point of the soil state gives Python floats; the steady formulas give 0-d arrays)
-        d.update(zip(_ALL_REAL_OUTPUTS, values if type(result.v) is float else map(float, values)))
-        d.update(zip(_BOOLEAN_OUTPUTS, map(bool, _GET_BOOLEAN_OUTPUTS(result))))
+        # (one operating point of the soil state gives Python floats and bools; the steady formulas 0-d arrays)
+        scalar = type(result.v) is float
+        d.update(zip(_ALL_REAL_OUTPUTS, values if scalar else map(float, values)))
+        booleans = _GET_BOOLEAN_OUTPUTS(result)
+        d.update(zip(_BOOLEAN_OUTPUTS, booleans if scalar else map(bool, booleans)))
 
     def _refused(self, err, suffix=""):
         """A refused value: its message (variable, value, valid range) logged with status fmi2Error."""

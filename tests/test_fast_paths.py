@@ -13,7 +13,7 @@ from pythonfmu import Fmi2Slave
 from turntrac import CONSISTENT, SoilParameters
 from turntrac.parameters import COUPLING_RANGES, SOIL_RANGES, VEHICLE_RANGES, check_vehicle
 from turntrac.soil_cells import AGE, SHEAR, ZK, SoilCells, fresh_fields
-from turntrac.sinkage import ground_pressure, kelvin_time
+from turntrac.sinkage import contact_time, ground_pressure, kelvin_time
 from turntrac.steady import turning_forces
 from turntrac.validation import InputRangeError, RangeTable, check_range, check_ranges, range_table
 
@@ -92,8 +92,26 @@ def test_inner_outer_picks_of_one_point_match_the_array_path(speeds):
     one = turning_forces(*speeds, *args)  # plain floats: the scalar path of an FMU step
     many = turning_forces(np.array([speeds[0]]), np.array([speeds[1]]), *args)
     assert type(one.left_inner) is bool
-    for name in ("F_i", "F_o", "Z_i", "Z_o", "R_i", "R_o"):
+    for name in ("F_i", "F_o", "Z_i", "Z_o", "R_i", "R_o", "F_T_i", "F_T_o"):
         assert getattr(one, name) == pytest.approx(float(np.ravel(getattr(many, name))[0]), rel=1e-15), name
+    # the inner crawler is the slower one (|v| = |omega| x distance from the turn centre), or the left one
+    # when both are equally fast (SPEC 2); its picks are its own fields
+    inner = "left" if abs(speeds[0]) <= abs(speeds[1]) else "right"
+    outer = "right" if inner == "left" else "left"
+    for name in ("F", "Z", "R", "F_T"):
+        assert getattr(one, f"{name}_i") == getattr(one, f"{name}_{inner}")
+        assert getattr(one, f"{name}_o") == getattr(one, f"{name}_{outer}")
+
+
+@pytest.mark.parametrize("bound", [np.inf, 3600.0, 2.0])
+def test_contact_time_of_two_floats_matches_the_array_path(bound):
+    speeds = [1.1, -1.1, 0.0, -0.0, 1e-300, 5e-324, 3.3, -1e300]
+    one = [contact_time(3.3, v, bound) for v in speeds]  # floats: the fast path of an FMU step
+    with np.errstate(over="ignore"):  # (3.3/5e-324 overflows to inf, as the float division does)
+        many = contact_time(3.3, np.array(speeds), bound)
+    assert all(type(t) is float for t in one)
+    np.testing.assert_array_equal(one, many)
+    assert one[0] == pytest.approx(min(3.0, bound), rel=1e-15)  # L/|v| = 3.3/1.1 s (hand computation)
 
 
 def _reference_advance(cells, dt, u, sigma, soil, reading):
