@@ -150,8 +150,9 @@ def _settled(res):
 def test_ideal_law_settles_at_the_steady_tractions(fmus, radius):
     res = turn(setup(fmus), radius=radius, speed=1.0, duration=20.0)
     last, tail = _settled(res)
-    # settled: the thrusts no longer change
-    assert np.ptp(tail["thrust_right"]) < 1e-6 * abs(last["thrust_right"])
+    # settled: the thrusts no longer change, beyond a ripple two orders below the cross-check's 1e-3 (the
+    # outputs at constant inputs move with the grid's offset ψ, by about 1e-6 at the default 100 cells)
+    assert np.ptp(tail["thrust_right"]) < 1e-5 * abs(last["thrust_right"])
     for side in ("left", "right"):
         assert last[f"thrust_{side}"] == pytest.approx(last[f"F_{side}"], rel=1e-3), side
     # and those are the steady formulas (package, closed form) at the kinematics reached

@@ -83,12 +83,14 @@ def _steady_errors(n):
 
 
 def test_convergence_study_sets_the_default_cell_count():
-    # the error falls like N^-2 (second-order quadrature over the cells), and N_CELLS is the smallest
-    # count of the study's doubling ladder whose error is below 1e-4 (issue 3: exact reduction at 1e-4)
+    # the error falls like N^-3 from N = 100 on (the power-law rule with its curvature correction, and the
+    # trailing end extrapolated over at most one cell; without the correction it fell like N^-2), and
+    # N_CELLS is the smallest count of the study's doubling ladder whose error is below 1e-4 (issue 3:
+    # exact reduction at 1e-4)
     ladder = [25, 50, 100, 200, 400]
     errors = {n: _steady_errors(n) for n in ladder}
     for a, b in zip(ladder[2:], ladder[3:]):  # from N = 100 on (coarser grids do not resolve the
-        assert errors[a] / errors[b] > 3.0, errors  # slowest crawler's rise to the cap); N^-2 gives 4
+        assert errors[a] / errors[b] > 6.0, errors  # slowest crawler's rise to the cap); N^-3 gives 8
     meets = [n for n in ladder if errors[n] < 1e-4]
     assert meets[0] == N_CELLS, errors
     assert all(errors[n] < 1e-4 for n in ladder if n >= N_CELLS)

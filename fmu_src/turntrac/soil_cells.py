@@ -37,8 +37,8 @@ from .sinkage import _phi, kelvin_time
 from .xp import namespace
 
 #: Default number of cells per crawler (from the convergence study in tests/test_soil_state.py: the
-#: steady outputs are reproduced within 1e-4 relative at this count).
-N_CELLS = 200
+#: steady outputs are reproduced within 1e-4 relative at this count; measured 2.4e-5).
+N_CELLS = 100
 
 #: Age [s] given to the cells of a crawler at rest when the state starts as the steady state (the
 #: steady formulas take the t -> ∞ limit; a finite age keeps t^(-M)·s finite). e^(-1e12/T) = 0.
@@ -67,8 +67,9 @@ class _PowerLawQuadrature:
     interval, over the distances ``d`` (2, M) behind the leading end held in row 0 of its work array.
 
     ``d`` starts at 0 (the leading end, where y = 0). The shear law (Eq 2) under steadily moving soil is
-    a sum of powers of d (s = d, t = d/u), so this rule is exact where one power dominates and
-    second-order accurate elsewhere, where the trapezoid rule would be first-order near the leading end
+    a sum of powers of d (s = d, t = d/u), so this rule is exact where one power dominates and, with the
+    curvature correction of each interval from its neighbours' exponents, of higher order elsewhere (the
+    convergence study: about N^-3 overall), where the trapezoid rule would be first-order near the leading end
     of a slow crawler (τ rises from 0 to the cap within a cell or two) and would ripple as the cap's kink
     moves through the grid. An interval in which y crosses the cap is split where its interpolant crosses
     (:func:`_crossing_area`). An interval from d = 0 (where y = 0: the first, and the second too when the
@@ -96,10 +97,22 @@ class _PowerLawQuadrature:
         self.below1, self.below0 = self.below.reshape(-1)[1:], self.below.reshape(-1)[:-1]
         self.change = np.empty(2 * m - 1, dtype=bool)
         self.segments = np.array([0, m])
+        # the curvature correction: Δk_j = k_(j+1) - k_(j-1) of the inner intervals, times the interval's
+        # width in log d and a weight: 1/24, or 0 where the correction does not apply: the first three
+        # intervals of each crawler (their exponents are copied, or their widths in log d are large), the
+        # last two (the last, to the trailing end, may be as short as round-off, its exponent anything),
+        # and the pair column
+        self.dk = np.zeros(2 * m - 1)
+        self.dk_mid, self.k1_next, self.k1_prev = self.dk[1:-1], self.k1[2:], self.k1[:-2]
+        self.h_mid = self.dlg_d[1:-1]
+        weight = np.full(2 * m - 1, 1.0 / 24.0)
+        weight[[0, 1, 2, m - 3, m - 2, m - 1, m, m + 1, m + 2, 2 * m - 3, 2 * m - 2]] = 0.0
+        self.weight_mid = weight[1:-1]
+        self.corrected_mid = self.weight_mid > 0.0  # (the widths of the others may be infinite or nan)
 
     @np.errstate(divide="ignore", invalid="ignore")  # (as a decorator: half the cost of a with block)
     def __call__(self, y, cap=math.inf):
-        """The integrals of both rows (an array of 2), with ``self.d`` holding the distances."""
+        """The integrals of both rows (two floats), with ``self.d`` holding the distances."""
         m, d, D = self.m, self.d, self.D_rows
         capped = cap < math.inf
         if capped:
@@ -125,18 +138,38 @@ class _PowerLawQuadrature:
         k1[m - 1] = 1.0
         np.subtract(self.D1, self.D0, area)
         area /= k1
-        if not np.minimum.reduce(k1) > 0.1:  # somewhere k <= -0.9, or nan
+        # curvature correction: where log D is not linear in log d, its chord misses it by about
+        # -(c/2)(λ - λ0)(λ1 - λ) (λ = log d, c the second derivative), and the interval's integral by -c h²/12
+        # relative (h its width in λ); c ≈ (k_(j+1) - k_(j-1))/(2h). This makes the rule fourth-order where
+        # D is smooth (the error of the plain rule has the same sign in every interval)
+        dk, dk_mid = self.dk, self.dk_mid
+        np.subtract(self.k1_next, self.k1_prev, dk_mid)
+        np.multiply(dk_mid, self.h_mid, out=dk_mid, where=self.corrected_mid)
+        dk_mid *= self.weight_mid
+        dk *= area  # the correction of each interval's integral
+        if not np.minimum.reduce(k1) > 0.1:  # somewhere k <= -0.9, or nan: the trapezoid rule there,
+            bad = ~(k1 > 0.1)                # and no correction there or next to it
             dr, ycr = self.X[0], np.minimum(y, cap).ravel()
-            np.copyto(area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]), where=~(k1 > 0.1))
-        area[m - 1] = 0.0
+            np.copyto(area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]), where=bad)
+            near = bad.copy()
+            near[1:] |= bad[:-1]
+            near[:-1] |= bad[1:]
+            dk[near] = 0.0
+        crossings = ()
         if capped:
             np.less(y, cap, self.below)
             np.not_equal(self.below1, self.below0, self.change)
-            for i in self.change.nonzero()[0].tolist():  # a few intervals: split each at the crossing
-                if i != m - 1:
-                    c, j = divmod(i, m)
-                    area[i] = _crossing_area(d, y, c, j, cap)
-        return np.add.reduceat(area, self.segments)
+            crossings = [i for i in self.change.nonzero()[0].tolist() if i != m - 1]
+        area[m - 1] = 0.0
+        for i in crossings:  # a few intervals: split each at the crossing, with no correction there or
+            c, j = divmod(i, m)  # next to it (the kink of min(y, cap))
+            area[i] = _crossing_area(d, y, c, j, cap)
+            dk[i - 1 if i else 0] = dk[i] = 0.0
+            if i + 1 < 2 * m - 1:
+                dk[i + 1] = 0.0
+        (r0, r1), (c0, c1) = np.add.reduceat(area, self.segments).tolist(), np.add.reduceat(dk, self.segments).tolist()
+        # (a correction that is not finite, from an infinite exponent, is left out: the rule without it)
+        return r0 - c0 if math.isfinite(c0) else r0, r1 - c1 if math.isfinite(c1) else r1
 
 
 def _crossing_area(d, y, c, j, cap):
@@ -379,7 +412,7 @@ class SoilCells:
             tau[0, -1], tau[1, -1] = max(tn0 + (tn0 - tb0) * w0, 0.0), max(tn1 + (tn1 - tb1) * w1, 0.0)
             cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
             ws.distances()
-            r0, r1 = ws.quadrature(tau, cap).tolist()
+            r0, r1 = ws.quadrature(tau, cap)
             R = [b * r0 if u[0] != 0.0 else 0.0, b * r1 if u[1] != 0.0 else 0.0]
         return Z, mean, rut, R
 
