@@ -5,9 +5,9 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out
 
-.PHONY: setup fmus demo test clean
+.PHONY: setup native fmus demo test clean
 
-setup: $(STAMP)
+setup: native
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), "Python 3.11 is required, found " + sys.version'
@@ -15,7 +15,11 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-fmus: $(STAMP)
+# the soil cells' C kernel (build_native.py: zig's compiler from PyPI; up-to-date libraries are kept)
+native: $(STAMP)
+	$(BIN)/python build_native.py
+
+fmus: native
 	$(BIN)/python build_fmu.py
 
 demo: fmus
@@ -25,4 +29,4 @@ test: fmus
 	$(BIN)/python -m pytest
 
 clean:
-	rm -rf build $(OUT) .pytest_cache
+	rm -rf build $(OUT) .pytest_cache fmu_src/turntrac/lib

@@ -40,6 +40,9 @@ def build(name, out_dir):
     """Build one FMU and return its path."""
     from pythonfmu.builder import FmuBuilder
 
+    import build_native
+
+    build_native.ensure()  # the compiled kernel of the package, which the FMU carries in its copy
     script, project_files, options = FMUS[name]
     out_dir.mkdir(parents=True, exist_ok=True)
     dest = out_dir / f"{name}.fmu"

@@ -200,7 +200,7 @@ TIMED_SOIL_STATE = (
     "turntrac.soil_cells:SoilCells.advance", "turntrac.soil_cells:SoilCells._enter",
     "turntrac.soil_cells:fresh_fields", "turntrac.terrain:TerrainModel.outputs",
     "turntrac.soil_cells:SoilCells.outputs", "turntrac.resistance:shear_stress",
-    "turntrac.soil_cells:_PowerLawQuadrature.__call__", "turntrac.soil_cells:_crossing_area",
+    "turntrac.soil_cells:_PowerLawQuadrature.__call__",
     "turntrac.steady:turning_forces", "turntrac.sinkage:contact_time", "turntrac.terrain:TerrainModel.ground_forces",
 )
 TIMED_ALGEBRAIC = (

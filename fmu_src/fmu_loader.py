@@ -25,7 +25,7 @@ def load(package="turntrac"):
         return _LOADED[root][0]
     digest = hashlib.sha1()
     for name in sorted(os.listdir(root)):
-        if name.endswith(".py"):
+        if name.endswith((".py", ".c")):  # (the C source of the compiled kernel in lib/ too)
             with open(os.path.join(root, name), "rb") as fh:
                 digest.update(name.encode() + fh.read())
     alias = f"{package}_{digest.hexdigest()[:12]}"

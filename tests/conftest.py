@@ -14,7 +14,8 @@ def _fresh(fmu):
     """The FMU exists and is newer than every source file it is built from."""
     if not fmu.exists():
         return False
-    sources = list((ROOT / "fmu_src").rglob("*.py")) + [ROOT / "build_fmu.py"]
+    sources = [*(ROOT / "fmu_src").rglob("*.py"), *(ROOT / "fmu_src").rglob("*.c"), ROOT / "build_fmu.py",
+               ROOT / "build_native.py"]
     return fmu.stat().st_mtime >= max(p.stat().st_mtime for p in sources)
 
 

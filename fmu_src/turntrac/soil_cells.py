@@ -28,12 +28,14 @@ trailing end, at most Δξ beyond the last cell: the outputs extrapolate z, τ (
 the last two cells, a change of contact length the fields.
 """
 
+import ctypes
 import math
 
 import numpy as np
 
 from .resistance import shear_stress
 from .sinkage import _phi, kelvin_time
+from .native import powerlaw_quadrature
 from .xp import namespace
 
 #: Default number of cells per crawler (from the convergence study in tests/test_soil_state.py: the
@@ -64,136 +66,57 @@ def _trapezoid_mean(psi, z0, z1, inner, zn, zt, dxi, L):
 
 class _PowerLawQuadrature:
     """∫ min(y, cap) dd along the rows of ``y`` (2, M), with y interpolated by a power law y ∝ d^k in each
-    interval, over the distances ``d`` (2, M) behind the leading end held in row 0 of its work array.
+    interval, over the distances ``d`` (2, M) behind the leading end held in its work array ``self.d``.
 
     ``d`` starts at 0 (the leading end, where y = 0). The shear law (Eq 2) under steadily moving soil is
     a sum of powers of d (s = d, t = d/u), so this rule is exact where one power dominates and, with the
     curvature correction of each interval from its neighbours' exponents, of higher order elsewhere (the
     convergence study: about N^-3 overall), where the trapezoid rule would be first-order near the leading end
     of a slow crawler (τ rises from 0 to the cap within a cell or two) and would ripple as the cap's kink
-    moves through the grid. An interval in which y crosses the cap is split where its interpolant crosses
-    (:func:`_crossing_area`). An interval from d = 0 (where y = 0: the first, and the second too when the
-    first cell lies at the leading end, ψ = 0) takes the exponent of the next; intervals where a power
-    law does not fit otherwise (y = 0 at an end, k <= -0.9) fall back to the trapezoid rule.
+    moves through the grid. An interval in which y crosses the cap is split where its interpolant crosses.
+    An interval from d = 0 (where y = 0: the first, and the second too when the first cell lies at the
+    leading end, ψ = 0) takes the exponent of the next; intervals where a power law does not fit otherwise
+    (y = 0 at an end, k <= -0.9) fall back to the trapezoid rule (a power law through y = 0 at d > 0 would
+    need k = ∞ and give 0).
 
-    Every buffer and view is made once: a numpy view costs about as much as a small ufunc call.
+    The curvature correction: where log D (D = d·min(y, cap)) is not linear in log d, its chord misses it by
+    about -(c/2)(λ - λ0)(λ1 - λ) (λ = log d, c the second derivative), and the interval's integral by
+    -c h²/12 relative (h its width in λ); c ≈ (k_(j+1) - k_(j-1))/(2h), so each interval loses
+    (k_(j+1) - k_(j-1))·h/24 of its integral. This makes the rule fourth-order where D is smooth (the
+    error of the plain rule has the same sign in every interval). It is left out in the first three
+    intervals of each crawler (their exponents are copied, or their widths in log d are large), the last
+    two (the last, to the trailing end, may be as short as round-off, its exponent anything), beside a
+    cap crossing (the kink of min(y, cap)) or a trapezoid interval, and for a crawler whose correction
+    is not finite.
+
+    The rule runs in the compiled kernel ``quadrature_kernel.c`` (:mod:`turntrac.native`): one call, where
+    it took some twenty numpy calls on these few hundred numbers, whose cost was the calls.
     """
 
     def __init__(self, m):
         self.m = m
-        # row 0: d, row 1: D = d·min(y, cap), both crawlers as one contiguous run of columns (fewer numpy
-        # calls); the pair of columns across the crawlers, m - 1 and m, is not an interval: it gets no area
-        self.X = X = np.zeros((2, 2 * m))
-        self.d = X[0].reshape(2, m)
-        self.D_rows = X[1].reshape(2, m)
-        self.D1, self.D0 = X[1, 1:], X[1, :-1]
-        self.lg = lg = np.empty((2, 2 * m))
-        self.lg1, self.lg0 = lg[:, 1:], lg[:, :-1]
-        self.dlg = dlg = np.empty((2, 2 * m - 1))
-        self.dlg_d, self.dlg_D = dlg[0], dlg[1]
-        self.k1 = np.empty(2 * m - 1)
-        self.area = np.empty(2 * m - 1)
-        self.below = np.empty((2, m), dtype=bool)
-        self.below1, self.below0 = self.below.reshape(-1)[1:], self.below.reshape(-1)[:-1]
-        self.change = np.empty(2 * m - 1, dtype=bool)
-        self.segments = np.array([0, m])
-        # the curvature correction: Δk_j = k_(j+1) - k_(j-1) of the inner intervals, times the interval's
-        # width in log d and a weight: 1/24, or 0 where the correction does not apply: the first three
-        # intervals of each crawler (their exponents are copied, or their widths in log d are large), the
-        # last two (the last, to the trailing end, may be as short as round-off, its exponent anything),
-        # and the pair column
-        self.dk = np.zeros(2 * m - 1)
-        self.dk_mid, self.k1_next, self.k1_prev = self.dk[1:-1], self.k1[2:], self.k1[:-2]
-        self.h_mid = self.dlg_d[1:-1]
-        weight = np.full(2 * m - 1, 1.0 / 24.0)
+        self.d = np.zeros((2, m))
+        # the curvature correction's weight of each interval of both crawlers as one run of columns (the
+        # pair of columns across the crawlers, m - 1 and m, is not an interval): 1/24, or 0 where it does not apply
+        self.weight = weight = np.full(2 * m - 1, 1.0 / 24.0)
         weight[[0, 1, 2, m - 3, m - 2, m - 1, m, m + 1, m + 2, 2 * m - 3, 2 * m - 2]] = 0.0
-        self.weight_mid = weight[1:-1]
-        self.corrected_mid = self.weight_mid > 0.0  # (the widths of the others may be infinite or nan)
+        self.work = np.empty(10 * m)
+        self.out = (ctypes.c_double * 2)()
+        self._args = (m, self.d.ctypes.data, self.weight.ctypes.data, self.work.ctypes.data,
+                      ctypes.addressof(self.out))
+        self._y = self._y_address = None
 
-    @np.errstate(divide="ignore", invalid="ignore")  # (as a decorator: half the cost of a with block)
     def __call__(self, y, cap=math.inf):
         """The integrals of both rows (two floats), with ``self.d`` holding the distances."""
-        m, d, D = self.m, self.d, self.D_rows
-        capped = cap < math.inf
-        if capped:
-            np.minimum(y, cap, out=D)
-            D *= d
-        else:
-            np.multiply(y, d, D)
-        k1, area = self.k1, self.area
-        # k + 1 = Δlog D/Δlog d, so the interval's integral (D1 - D0)/(k + 1) = ΔD Δlog d / Δlog D
-        np.log(self.X, self.lg)
-        np.subtract(self.lg1, self.lg0, self.dlg)
-        np.divide(self.dlg_D, self.dlg_d, k1)
-        # an interval from d = 0, where y = 0, takes the exponent of the next interval: interval 0, and
-        # interval 1 too when the first cell lies at the leading end (ψ = 0: interval 0 is empty)
-        if d.item(0, 1) == 0.0:
-            k1[0] = k1[1] = k1[2]
-        else:
-            k1[0] = k1[1]
-        if d.item(1, 1) == 0.0:
-            k1[m] = k1[m + 1] = k1[m + 2]
-        else:
-            k1[m] = k1[m + 1]
-        k1[m - 1] = 1.0
-        np.subtract(self.D1, self.D0, area)
-        area /= k1
-        # curvature correction: where log D is not linear in log d, its chord misses it by about
-        # -(c/2)(λ - λ0)(λ1 - λ) (λ = log d, c the second derivative), and the interval's integral by -c h²/12
-        # relative (h its width in λ); c ≈ (k_(j+1) - k_(j-1))/(2h). This makes the rule fourth-order where
-        # D is smooth (the error of the plain rule has the same sign in every interval)
-        dk, dk_mid = self.dk, self.dk_mid
-        np.subtract(self.k1_next, self.k1_prev, dk_mid)
-        np.multiply(dk_mid, self.h_mid, out=dk_mid, where=self.corrected_mid)
-        dk_mid *= self.weight_mid
-        dk *= area  # the correction of each interval's integral
-        if not np.minimum.reduce(k1) > 0.1:  # somewhere k <= -0.9, or nan: the trapezoid rule there,
-            bad = ~(k1 > 0.1)                # and no correction there or next to it
-            dr, ycr = self.X[0], np.minimum(y, cap).ravel()
-            np.copyto(area, 0.5 * (ycr[:-1] + ycr[1:]) * (dr[1:] - dr[:-1]), where=bad)
-            near = bad.copy()
-            near[1:] |= bad[:-1]
-            near[:-1] |= bad[1:]
-            dk[near] = 0.0
-        crossings = ()
-        if capped:
-            np.less(y, cap, self.below)
-            np.not_equal(self.below1, self.below0, self.change)
-            crossings = [i for i in self.change.nonzero()[0].tolist() if i != m - 1]
-        area[m - 1] = 0.0
-        for i in crossings:  # a few intervals: split each at the crossing, with no correction there or
-            c, j = divmod(i, m)  # next to it (the kink of min(y, cap))
-            area[i] = _crossing_area(d, y, c, j, cap)
-            dk[i - 1 if i else 0] = dk[i] = 0.0
-            if i + 1 < 2 * m - 1:
-                dk[i + 1] = 0.0
-        (r0, r1), (c0, c1) = np.add.reduceat(area, self.segments).tolist(), np.add.reduceat(dk, self.segments).tolist()
-        # (a correction that is not finite, from an infinite exponent, is left out: the rule without it)
-        return r0 - c0 if math.isfinite(c0) else r0, r1 - c1 if math.isfinite(c1) else r1
-
-
-def _crossing_area(d, y, c, j, cap):
-    """∫ min(P, cap) over interval j of crawler c, where the interpolant P crosses the cap: the power law
-    through the interval's uncapped ends (the next interval's exponent for an interval from d = 0, as in
-    :class:`_PowerLawQuadrature`), else a line."""
-    ds, ys = d[c, j:j + 3].tolist(), y[c, j:j + 3].tolist()
-    (d0, d1), (y0, y1) = ds[:2], ys[:2]
-    i = 1 if d0 == 0.0 and len(ds) == 3 else 0  # the interval whose exponent is taken
-    (di, di1), (yi, yi1) = ds[i:i + 2], ys[i:i + 2]
-    k = math.nan
-    if yi > 0.0 and yi1 > 0.0 and 0.0 < di < di1:
-        k = math.log(yi1 / yi) / math.log(di1 / di)
-    if math.isfinite(k) and k > -0.9:  # the power law through (d0, y0) and (d1, y1): ∫ = Δ(d y)/(k + 1)
-        # where it reaches the cap, d1 (cap/y1)^(1/k), within [d0, d1]: in logarithms (no overflow for k -> 0)
-        e = math.log(cap / y1) / k if k != 0.0 else (0.0 if cap == y1 else math.copysign(math.inf, cap - y1))
-        dc = max(d1 * math.exp(e), d0) if e < 0.0 else d1
-        if y0 < cap:  # rising through the cap
-            return (dc * cap - d0 * y0) / (k + 1.0) + cap * (d1 - dc)
-        return cap * (dc - d0) + (d1 * y1 - dc * cap) / (k + 1.0)
-    dc = d0 + (cap - y0) / (y1 - y0) * (d1 - d0)  # a line
-    if y0 < cap:
-        return 0.5 * (y0 + cap) * (dc - d0) + cap * (d1 - dc)
-    return cap * (dc - d0) + 0.5 * (cap + y1) * (d1 - dc)
+        if y is not self._y:  # (the caller passes the same work array every step: its address is taken once)
+            if y.shape != (2, self.m) or y.dtype != np.float64 or not y.flags.c_contiguous:
+                raise ValueError(f"y must be a C-contiguous float64 array of shape (2, {self.m}), "
+                                 f"not {y.dtype} {y.shape}")
+            self._y, self._y_address = y, y.ctypes.data
+        m, d, weight, work, out = self._args
+        powerlaw_quadrature(m, d, self._y_address, cap, weight, work, out)
+        out = self.out
+        return out[0], out[1]
 
 
 class _Workspace:
@@ -222,7 +145,7 @@ class _Workspace:
         self.z_cells, self.z_head, self.z_last = z[:, 1:-1], z[:, :2], z[:, -3:-1]
         self.eq2 = (np.empty((2, m)), np.empty((2, m)), np.empty((2, m)))
         self.tau_last = self.eq2[0][:, -3:-1]
-        # distances behind the leading end, row 0 of the quadrature's work array: 0, ψ + jΔξ, L
+        # distances behind the leading end, in the quadrature's work array: 0, ψ + jΔξ, L
         self.quadrature = _PowerLawQuadrature(m)
         self.d = self.quadrature.d
         self.d[:, -1] = cells.L

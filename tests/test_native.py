@@ -1,0 +1,118 @@
+"""The compiled kernel (turntrac/quadrature_kernel.c through turntrac.native): the power-law quadrature
+against closed forms, its fallbacks by hand, and the loading errors."""
+
+import math
+import zipfile
+
+import numpy as np
+import pytest
+
+from turntrac import native
+from turntrac.soil_cells import _PowerLawQuadrature
+
+
+def grid(m, psi, L):
+    """Distances of both crawlers as the soil cells lay them out: 0, ψ + jΔξ (j = 0..m-3), L."""
+    n = m - 2
+    d = np.empty((2, m))
+    d[:, 0], d[:, -1] = 0.0, L
+    d[:, 1:-1] = np.asarray(psi, dtype=float)[:, None] + np.arange(n) * (L / n)
+    return d
+
+
+def integrate(d, y, cap=math.inf):
+    q = _PowerLawQuadrature(d.shape[1])
+    q.d[...] = d
+    return q(np.ascontiguousarray(y, dtype=float), cap)
+
+
+@pytest.mark.parametrize("k", [0.3, 1.0, 2.5])
+def test_a_pure_power_is_integrated_exactly(k):
+    # y = A d^k: every interval's exponent is k, the curvature correction vanishes (equal exponents), and
+    # the rule is exact: ∫0^L A d^k dd = A L^(k+1)/(k+1) (closed form), to round-off
+    L, A = 3.3, 7.0
+    d = grid(42, (0.011, 0.0), L)  # (the second crawler with its first cell at the leading end)
+    r = integrate(d, A * d ** k)
+    expected = A * L ** (k + 1) / (k + 1)
+    assert r[0] == pytest.approx(expected, rel=1e-12)
+    assert r[1] == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_power_reaching_the_cap_inside_an_interval_is_split_there_exactly():
+    # min(A d^k, cap), the cap reached at d* = (cap/A)^(1/k) between two cells: the crossing interval is
+    # split where its power law crosses, so ∫ = A d*^(k+1)/(k+1) + cap (L - d*) (closed form)
+    L, A, k, cap = 3.3, 5.0, 0.7, 4.0
+    d = grid(30, (0.05, 0.02), L)
+    d_star = (cap / A) ** (1.0 / k)
+    assert not np.any(np.isclose(d, d_star))  # (inside an interval)
+    r = integrate(d, A * d ** k, cap)
+    expected = A * d_star ** (k + 1) / (k + 1) + cap * (L - d_star)
+    assert r[0] == pytest.approx(expected, rel=1e-12)
+    assert r[1] == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_sum_of_powers_converges_at_third_order_or_better():
+    # y = d + d^3 (two powers, as Eq 2 along steadily moving soil): ∫0^L = L^2/2 + L^4/4. With the curvature
+    # correction the error falls by at least 8 per halving of the cells (N^-3; the plain power-law rule,
+    # N^-2, would give 4)
+    L = 3.3
+    expected = L ** 2 / 2 + L ** 4 / 4
+    errors = []
+    for n in (25, 50, 100, 200):
+        d = grid(n + 2, (0.3 * L / n, 0.7 * L / n), L)
+        errors.append(abs(integrate(d, d + d ** 3)[0] / expected - 1.0))
+    for a, b in zip(errors, errors[1:]):
+        assert a / b > 7.0, errors
+
+
+def test_a_zero_inside_the_profile_falls_back_to_the_trapezoid_rule():
+    # y = 0 up to the cell at d1, then y2 (constant): the interval (d1, d2) has y = 0 at its start, where a
+    # power law would need k = ∞ and give 0; the trapezoid rule gives y2 (d2 - d1)/2 there, the constant
+    # y2 exactly after it. By hand: y2 (d2 - d1)/2 + y2 (L - d2)
+    L, n, y2 = 3.0, 10, 2.0
+    d = grid(n + 2, (0.1, 0.1), L)
+    y = np.where(d > d[0, 3] * 1.0000001, y2, 0.0)  # zero at the leading end and the first three cells
+    d1, d2 = d[0, 3], d[0, 4]
+    r = integrate(d, y)
+    expected = y2 * (d2 - d1) / 2 + y2 * (L - d2)
+    assert r[0] == pytest.approx(expected, rel=1e-14)
+    assert r[1] == pytest.approx(expected, rel=1e-14)
+
+
+def test_a_profile_of_zeros_integrates_to_zero():
+    # soil just loaded and not yet sheared: τ = 0 everywhere (every exponent 0/0), by hand 0
+    d = grid(12, (0.1, 0.0), 3.3)
+    assert integrate(d, np.zeros_like(d)) == (0.0, 0.0)
+
+
+def test_the_integrand_must_be_the_contiguous_float_array_of_the_grid():
+    q = _PowerLawQuadrature(12)
+    with pytest.raises(ValueError, match=r"shape \(2, 12\)"):
+        q(np.zeros((2, 11)))
+    with pytest.raises(ValueError, match="C-contiguous float64"):
+        q(np.zeros((2, 24))[:, ::2])
+
+
+def test_a_missing_library_is_an_import_error_that_says_how_to_build_it(tmp_path):
+    path = tmp_path / "missing.so"
+    with pytest.raises(ImportError, match=r"missing\.so is missing: build it with 'python build_native\.py'"):
+        native.load(str(path))
+
+
+def test_a_platform_without_a_library_is_named(tmp_path):
+    with pytest.raises(ImportError, match="not for darwin arm64"):
+        native.library_path("darwin", "arm64")
+    assert native.library_path("win32", "AMD64").endswith("turntrac_kernels.dll")
+
+
+def test_the_fmu_carries_the_kernel_for_both_platforms_of_its_binaries(fmu_path):
+    # pythonfmu ships linux64 and win64 binaries; the package in the resources needs the kernel for each,
+    # and the Windows library exports the function turntrac.native binds (by name in its export table)
+    with zipfile.ZipFile(fmu_path) as z:
+        names = set(z.namelist())
+        platforms = {n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") == 2}
+        for folder, file in native.LIBRARIES.values():
+            assert f"resources/turntrac/lib/{folder}/{file}" in names
+        assert platforms == {folder for folder, _ in native.LIBRARIES.values()}
+        dll = z.read("resources/turntrac/lib/win64/turntrac_kernels.dll")
+    assert dll[:2] == b"MZ" and b"turntrac_powerlaw_quadrature\x00" in dll
