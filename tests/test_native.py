@@ -116,3 +116,57 @@ def test_the_fmu_carries_the_kernel_for_both_platforms_of_its_binaries(fmu_path)
         assert platforms == {folder for folder, _ in native.LIBRARIES.values()}
         dll = z.read("resources/turntrac/lib/win64/turntrac_kernels.dll")
     assert dll[:2] == b"MZ" and b"turntrac_powerlaw_quadrature\x00" in dll
+
+
+def cell_outputs(psi, L, n, z, q=None, tau=None, z_min=0.0, cap=math.inf):
+    """turntrac_cell_outputs on plain arrays: (mean, rut, q at the trailing end, ∫τ), each per crawler."""
+    m = n + 2
+    quad = _PowerLawQuadrature(m)
+    quad.d[...] = grid(m, psi, L)
+    psi = np.ascontiguousarray(psi, dtype=float)
+    arrays = [np.ascontiguousarray(a, dtype=float) if a is not None else None for a in (z, q, tau)]
+    out = np.full(8, np.nan)
+    native.cell_outputs(m, psi.ctypes.data, L / n, L, z_min, *(a.ctypes.data if a is not None else None for a in arrays),
+                        cap, quad.d.ctypes.data, quad.weight.ctypes.data, quad.work.ctypes.data, out.ctypes.data)
+    return out[0:2], out[2:4], out[4:6], out[6:8], arrays[2]
+
+
+def test_cell_outputs_of_linear_fields_are_exact():
+    # z = a + c d and q = e d on the grid (the trailing-end column left as garbage: it is not read): the
+    # trapezoid rule is exact for a line, mean = a + c L/2, and the extrapolation to the trailing end too,
+    # z(L) = a + c L, q(L) = e L (hand computation); τ = d² (a pure power, exact): ∫ = L³/3
+    L, n, a, c, e = 3.3, 40, 0.01, 0.002, 0.3
+    psi = (0.03, 0.0)
+    d = grid(n + 2, psi, L)
+    z, q, tau = a + c * d, e * d, d ** 2
+    z[:, -1] = q[:, -1] = tau[:, -1] = 1e9
+    mean, rut, q_end, r, tau_after = cell_outputs(psi, L, n, z, q, tau)
+    np.testing.assert_allclose(mean, a + c * L / 2, rtol=1e-13)
+    np.testing.assert_allclose(rut, a + c * L, rtol=1e-13)
+    np.testing.assert_allclose(q_end, e * L, rtol=1e-13)
+    # τ at the trailing end: the line through the last two cells, (Δξ - ψ)/Δξ cells beyond the last
+    w = 1.0 - np.asarray(psi) / (L / n)
+    np.testing.assert_allclose(tau_after[:, -1], d[:, -2] ** 2 + (d[:, -2] ** 2 - d[:, -3] ** 2) * w, rtol=1e-13)
+    # ∫τ: exact but in the last interval, whose end value misses L² by Δξ² (n² - 2 against n²: 2/n² relative)
+    # over a width of at most Δξ: O(Δξ³), below 1e-4 of L³/3 here
+    np.testing.assert_allclose(r, L ** 3 / 3, rtol=1e-4)
+
+
+def test_cell_outputs_keep_each_extrapolation_within_its_bound():
+    # a profile falling steeply to the trailing end (as after a reversal) would be extrapolated below its
+    # bound: z to z_min, q and τ to 0 (by hand: the line through the last two cells reaches -1 there)
+    L, n = 3.0, 10
+    psi = (0.0, 0.0)  # the trailing end one cell beyond the last: the line gives 2 z_n - z_(n-1)
+    z = np.ones((2, n + 2))
+    z[:, n - 1], z[:, n] = 3.0, 1.0
+    mean, rut, q_end, r, tau_after = cell_outputs(psi, L, n, z, q=z, tau=z.copy(), z_min=0.5)
+    np.testing.assert_array_equal(rut, 0.5)
+    np.testing.assert_array_equal(q_end, 0.0)
+    np.testing.assert_array_equal(tau_after[:, -1], 0.0)
+
+
+def test_cell_outputs_leave_what_they_were_not_asked_for():
+    # q and τ NULL (the consistent reading's sinkage, the as-printed resistance): those outputs untouched
+    z = np.ones((2, 12))
+    _, _, q_end, r, _ = cell_outputs((0.1, 0.1), 3.3, 10, z)
+    assert np.all(np.isnan(q_end)) and np.all(np.isnan(r))

@@ -1,4 +1,5 @@
-"""The soil cells' compiled kernel (``quadrature_kernel.c``), loaded with ctypes: standard library only.
+"""The soil cells' compiled kernel (``quadrature_kernel.c``: the numerics of their outputs), loaded with
+ctypes: standard library only.
 
 ``build_native.py`` compiles it into ``lib/<platform>/`` beside this file (the FMUs carry that folder in
 their copy of the package), for the platforms of pythonfmu's binaries: linux64 and win64. The library is
@@ -29,7 +30,8 @@ def library_path(system=None, machine=None):
 
 
 def load(path=None):
-    """The kernel's functions, with their signatures, from ``path`` (default: this platform's library)."""
+    """The kernel's functions, with their signatures, from ``path`` (default: this platform's library):
+    (powerlaw_quadrature, cell_outputs)."""
     path = library_path() if path is None else path
     if not os.path.isfile(path):
         raise ImportError(f"turntrac's compiled kernel {path} is missing: build it with "
@@ -38,12 +40,20 @@ def load(path=None):
         lib = ctypes.CDLL(path)
     except OSError as err:
         raise ImportError(f"turntrac's compiled kernel {path} cannot be loaded: {err}") from err
-    fn = lib.turntrac_powerlaw_quadrature
-    fn.restype = None
-    p = ctypes.c_void_p
-    fn.argtypes = [ctypes.c_int, p, p, ctypes.c_double, p, p, p]  # m, d, y, cap, weight, work, out
-    return fn
+    p, i, x = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
+    signatures = {
+        "turntrac_powerlaw_quadrature": [i, p, p, x, p, p, p],  # m, d, y, cap, weight, work, out
+        # m, psi, dxi, L, z_min, z, q, tau, cap, d, weight, work, out
+        "turntrac_cell_outputs": [i, p, x, x, x, p, p, p, x, p, p, p, p],
+    }
+    functions = []
+    for name, argtypes in signatures.items():
+        fn = getattr(lib, name)
+        fn.restype, fn.argtypes = None, argtypes
+        functions.append(fn)
+    return functions
 
 
-#: turntrac_powerlaw_quadrature(m, d, y, cap, weight, work, out): see quadrature_kernel.c
-powerlaw_quadrature = load()
+#: turntrac_powerlaw_quadrature(m, d, y, cap, weight, work, out) and turntrac_cell_outputs(m, psi, dxi, L,
+#: z_min, z, q, tau, cap, d, weight, work, out): see quadrature_kernel.c (pointers as integers, or None)
+powerlaw_quadrature, cell_outputs = load()

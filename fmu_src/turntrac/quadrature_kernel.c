@@ -1,6 +1,7 @@
-/* The power-law quadrature of the soil cells (turntrac/soil_cells.py, class _PowerLawQuadrature).
+/* The numerics of the soil cells' outputs (turntrac/soil_cells.py: SoilCells.outputs, _PowerLawQuadrature).
  *
- * Numerics only: no equation of the model is written here (the shear stress of Eq 2 comes in as numbers).
+ * Numerics only: no equation of the model is written here (the sinkage and the shear stress of Eqs 1-2
+ * come in as numbers, computed by the package's numpy code).
  * Compiled by build_native.py into turntrac/lib/<platform>/ and called through ctypes (turntrac/native.py):
  * one call instead of some twenty numpy calls on arrays of a few hundred numbers, whose cost is the calls.
  * Standard C99 and libm only; no global state (every buffer is the caller's), so instances and threads
@@ -139,4 +140,45 @@ void turntrac_powerlaw_quadrature(int m, const double *d, const double *y, doubl
         }
         out[c] = isfinite(correction) ? rule - correction : rule;
     }
+}
+
+/* Linear extrapolation from the last two cells (b, n) to the trailing end, w = (Δξ - ψ)/Δξ cells beyond
+ * the last, kept at least ``floor`` (the field's bound: a profile that falls steeply towards the trailing
+ * end, as after a reversal, would overshoot it). */
+static double trailing(double b, double n, double w, double floor)
+{
+    double x = n + (n - b) * w;
+    return x < floor ? floor : x; /* (a NaN stays NaN, as Python's max(x, floor)) */
+}
+
+/* The outputs of the soil cells from their fields, per crawler c (rows of m = N + 2 columns: the
+ * leading-end point, the N cells, the trailing end):
+ *   out[c]      mean sinkage (1/L)∫z over the contact length, trapezoid rule on the grid 0, ψ, ψ + Δξ, ...,
+ *               L, with z at the trailing end extrapolated (out[2 + c]);
+ *   out[2 + c]  the rut depth: z extrapolated to the trailing end, at least z_min;
+ *   out[4 + c]  q extrapolated to the trailing end, at least 0 (when q is not NULL; else untouched);
+ *   out[6 + c]  ∫ min(τ, cap) over the contact length by the power-law rule (when tau is not NULL; else
+ *               untouched), τ at the trailing end extrapolated (at least 0) and written to its last column.
+ * psi (2): the distance of the first cell behind the leading end; d (2, m): the distances, as for
+ * turntrac_powerlaw_quadrature; the trailing-end columns of z and q are not read. */
+void turntrac_cell_outputs(int m, const double *psi, double dxi, double L, double z_min, const double *z,
+                           const double *q, double *tau, double cap, const double *d, const double *weight,
+                           double *work, double *out)
+{
+    int c, j, n = m - 2;
+    for (c = 0; c < 2; c++) {
+        const double *zc = z + c * m;
+        double p = psi[c], w = 1.0 - p / dxi, inner = 0.0;
+        for (j = 1; j <= n; j++)
+            inner += zc[j];
+        double zt = trailing(zc[n - 1], zc[n], w, z_min);
+        out[2 + c] = zt;
+        out[c] = (0.5 * p * (zc[0] + zc[1]) + dxi * (inner - 0.5 * (zc[1] + zc[n])) + 0.5 * (dxi - p) * (zc[n] + zt)) / L;
+        if (q)
+            out[4 + c] = trailing(q[c * m + n - 1], q[c * m + n], w, 0.0);
+        if (tau)
+            tau[c * m + m - 1] = trailing(tau[c * m + n - 1], tau[c * m + n], w, 0.0);
+    }
+    if (tau)
+        turntrac_powerlaw_quadrature(m, d, tau, cap, weight, work, out + 6);
 }

@@ -35,7 +35,7 @@ import numpy as np
 
 from .resistance import shear_stress
 from .sinkage import _phi, kelvin_time
-from .native import powerlaw_quadrature
+from .native import cell_outputs, powerlaw_quadrature
 from .xp import namespace
 
 #: Default number of cells per crawler (from the convergence study in tests/test_soil_state.py: the
@@ -55,13 +55,6 @@ def fresh_fields(age, speed, sigma, soil, T):
     zk = (sigma / soil.E2_tilde) * -namespace(x).expm1(-x)
     q = (sigma / soil.E1_tilde) * age + (sigma / soil.E2_tilde) * T * _phi(x)
     return zk, age, speed * age, q
-
-
-def _trapezoid_mean(psi, z0, z1, inner, zn, zt, dxi, L):
-    """(1/L)∫z over the contact length by the trapezoid rule on the grid 0, ψ, ψ + Δξ, ..., L: z0 at the
-    leading end, z1 and zn at the first and last cell, zt at the trailing end, ``inner`` the sum of the
-    cells' values."""
-    return (0.5 * psi * (z0 + z1) + dxi * (inner - 0.5 * (z1 + zn)) + 0.5 * (dxi - psi) * (zn + zt)) / L
 
 
 class _PowerLawQuadrature:
@@ -138,13 +131,9 @@ class _Workspace:
         self.entry = (f[:, 0, 1], f[:, 1, 1])        # the fields of the cell nearest the leading end
         # a shift by one cell, per crawler: cells 0..N-2 move to 1..N-1 (numpy copies overlapping views safely)
         self.shift_to, self.shift_from = (f[:, 0, 2:-1], f[:, 1, 2:-1]), (f[:, 0, 1:-2], f[:, 1, 1:-2])
-        # the last two cells of q (its trailing end, as printed)
-        self.q_last = f[Q, :, -3:-1]
         # sinkage and Eq (2)
-        self.z = z = np.empty((2, m))
-        self.z_cells, self.z_head, self.z_last = z[:, 1:-1], z[:, :2], z[:, -3:-1]
+        self.z = np.empty((2, m))
         self.eq2 = (np.empty((2, m)), np.empty((2, m)), np.empty((2, m)))
-        self.tau_last = self.eq2[0][:, -3:-1]
         # distances behind the leading end, in the quadrature's work array: 0, ψ + jΔξ, L
         self.quadrature = _PowerLawQuadrature(m)
         self.d = self.quadrature.d
@@ -152,6 +141,11 @@ class _Workspace:
         self.d_cells = self.d[:, 1:-1]
         self.psi_column = cells.psi[:, None]
         self.grid = np.arange(n) * self.dxi
+        # the arguments of the compiled kernel's turntrac_cell_outputs that stay while these arrays do
+        quad, self.out = self.quadrature, (ctypes.c_double * 8)()
+        self.kernel_args = (m, cells.psi.ctypes.data, self.dxi, cells.L, self.z.ctypes.data, self.q.ctypes.data,
+                            self.eq2[0].ctypes.data, quad.d.ctypes.data, quad.weight.ctypes.data,
+                            quad.work.ctypes.data, ctypes.addressof(self.out))
 
     def distances(self):
         """The distances (2, N+2) for the current ψ, in the quadrature's work array."""
@@ -302,41 +296,35 @@ class SoilCells:
 
         At the trailing end, Δξ - ψ beyond the last cell, the sinkage z, the shear stress τ (and q) are
         extrapolated linearly from the last two cells (for τ this differs from Eq 2 of extrapolated
-        fields by O(Δξ²) over an interval of at most Δξ: O(Δξ³) in the resistance). The sinkage is
-        integrated over the contact length by the trapezoid rule, the shear stress by the power-law
-        rule of :class:`_PowerLawQuadrature`.
+        fields by O(Δξ²) over an interval of at most Δξ: O(Δξ³) in the resistance), each kept within
+        its field's bounds (z >= σ/Ẽ1, q >= 0, τ >= 0: a profile that falls steeply towards the trailing
+        end, as after a reversal, would overshoot them). The sinkage is integrated over the contact
+        length by the trapezoid rule (intervals ψ, Δξ N - 1 times, Δξ - ψ), the shear stress by the
+        power-law rule of :class:`_PowerLawQuadrature`: both in the compiled kernel
+        (``quadrature_kernel.c``, turntrac_cell_outputs), the fields by the numpy code here.
         """
         ws = self._workspace()
-        dxi, L = ws.dxi, self.L
-        psi0, psi1 = self.psi.tolist()
-        w0, w1 = 1.0 - psi0 / dxi, 1.0 - psi1 / dxi  # (Δξ - ψ)/Δξ: extrapolation to the trailing end
-        z = ws.z
-        np.add(ws.zk, sigma / soil.E1_tilde, z)  # (its trailing-end column is not used)
-        # mean sinkage, trapezoid rule: intervals ψ, Δξ (N-1 times), Δξ - ψ (both crawlers written out:
-        # a loop costs more than these few numbers)
-        s0, s1 = np.add.reduce(ws.z_cells, 1).tolist()
-        (z00, z01), (z10, z11) = ws.z_head.tolist()
-        (zb0, zn0), (zb1, zn1) = ws.z_last.tolist()
-        # (each extrapolation kept within the field's bounds: z >= σ/Ẽ1, q >= 0, τ >= 0; a profile that
-        # falls steeply towards the trailing end, as after a reversal, would overshoot them)
         z_min = sigma / soil.E1_tilde
-        rut = [max(zn0 + (zn0 - zb0) * w0, z_min), max(zn1 + (zn1 - zb1) * w1, z_min)]
-        mean = [_trapezoid_mean(psi0, z00, z01, s0, zn0, rut[0], dxi, L),
-                _trapezoid_mean(psi1, z10, z11, s1, zn1, rut[1], dxi, L)]
-        if reading.sinkage == "time_integral":
-            (qb0, qn0), (qb1, qn1) = ws.q_last.tolist()
-            Z = [max(qn0 + (qn0 - qb0) * w0, 0.0), max(qn1 + (qn1 - qb1) * w1, 0.0)]
-        else:
-            Z = mean
-        R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
-        if reading.resistance_speed == "crawler":
-            tau = shear_stress(ws.shear, ws.age, z, soil, out=ws.eq2)  # Eq (2); its trailing column next
-            (tb0, tn0), (tb1, tn1) = ws.tau_last.tolist()
-            tau[0, -1], tau[1, -1] = max(tn0 + (tn0 - tb0) * w0, 0.0), max(tn1 + (tn1 - tb1) * w1, 0.0)
-            cap = soil.c + sigma * math.tan(soil.phi) if reading.shear_cap else math.inf
+        np.add(ws.zk, z_min, ws.z)  # z = σ/Ẽ1 + z_k (its trailing-end column is not read)
+        printed = reading.sinkage == "time_integral"
+        crawler = reading.resistance_speed == "crawler"
+        cap = math.inf
+        if crawler:
+            shear_stress(ws.shear, ws.age, ws.z, soil, out=ws.eq2)  # Eq (2) (the kernel extrapolates its last column)
             ws.distances()
-            r0, r1 = ws.quadrature(tau, cap)
+            if reading.shear_cap:
+                cap = soil.c + sigma * math.tan(soil.phi)
+        # the trapezoid rule, the extrapolations and the power-law rule in the compiled kernel
+        m, psi, dxi, L, z, q, tau, d, weight, work, out = ws.kernel_args
+        cell_outputs(m, psi, dxi, L, z_min, z, q if printed else None, tau if crawler else None, cap, d, weight,
+                     work, out)
+        mean0, mean1, rut0, rut1, q0, q1, r0, r1 = ws.out[:]
+        mean = [mean0, mean1]
+        Z = [q0, q1] if printed else mean
+        R = None  # the as-printed resistance depends on the vehicle speed only (see steady.py)
+        if crawler:
             R = [b * r0 if u[0] != 0.0 else 0.0, b * r1 if u[1] != 0.0 else 0.0]
+        rut = [rut0, rut1]
         return Z, mean, rut, R
 
     def _fill_trailing_end(self):
