@@ -1,6 +1,7 @@
 """The compiled kernel (turntrac/quadrature_kernel.c through turntrac.native): the power-law quadrature
 against closed forms, its fallbacks by hand, and the loading errors."""
 
+import ctypes
 import math
 import zipfile
 
@@ -126,9 +127,13 @@ def cell_outputs(psi, L, n, z, q=None, tau=None, z_min=0.0, cap=math.inf):
     psi = np.ascontiguousarray(psi, dtype=float)
     arrays = [np.ascontiguousarray(a, dtype=float) if a is not None else None for a in (z, q, tau)]
     out = np.full(8, np.nan)
-    native.cell_outputs(m, psi.ctypes.data, L / n, L, z_min, *(a.ctypes.data if a is not None else None for a in arrays),
-                        cap, quad.d.ctypes.data, quad.weight.ctypes.data, quad.work.ctypes.data, out.ctypes.data)
-    return out[0:2], out[2:4], out[4:6], out[6:8], arrays[2]
+    z, q, tau = arrays
+    args = native.CellArguments(m=m, with_q=q is not None, with_tau=tau is not None, dxi=L / n, L=L, z_min=z_min,
+                                cap=cap, psi=psi.ctypes.data, z=z.ctypes.data, q=None if q is None else q.ctypes.data,
+                                tau=None if tau is None else tau.ctypes.data, d=quad.d.ctypes.data,
+                                weight=quad.weight.ctypes.data, work=quad.work.ctypes.data, out=out.ctypes.data)
+    native.cell_outputs(ctypes.addressof(args))
+    return out[0:2], out[2:4], out[4:6], out[6:8], tau
 
 
 def test_cell_outputs_of_linear_fields_are_exact():
@@ -170,3 +175,57 @@ def test_cell_outputs_leave_what_they_were_not_asked_for():
     z = np.ones((2, 12))
     _, _, q_end, r, _ = cell_outputs((0.1, 0.1), 3.3, 10, z)
     assert np.all(np.isnan(q_end)) and np.all(np.isnan(r))
+
+
+def advance_grid(f, psi, lead, dt, u, dxi):
+    """turntrac_advance_grid on plain arrays (changed in place); returns the cells entered per crawler."""
+    n = f.shape[2] - 2
+    args = native.GridArguments(n=n, dt=dt, dxi=dxi, u0=u[0], u1=u[1], f=f.ctypes.data, psi=psi.ctypes.data,
+                                lead=lead.ctypes.data)
+    native.advance_grid(ctypes.addressof(args))
+    return args.entered0, args.entered1
+
+
+def test_the_grid_moves_by_whole_cells_and_keeps_the_remainder_as_its_offset():
+    # by hand, Δξ = 0.5 m, 6 cells labelled 1..6 in every field: the left crawler moves 1.3 m from ψ = 0.1 m:
+    # ψ + 1.3 = 1.4 = 2 Δξ + 0.4, so two cells enter (the labels move two places, 1..4 -> columns 3..6) and
+    # ψ = 0.4; the right crawler stands: only its age grows. Age + dt everywhere, shear + |u| dt on the left;
+    # the leading-end point of the moving crawler is fresh (0)
+    n, dxi, dt = 6, 0.5, 2.0
+    f = np.zeros((4, 2, n + 2))
+    f[:, :, 1:-1] = np.arange(1.0, n + 1)
+    f[:, :, 0], f[:, :, -1] = 9.0, 7.0
+    psi, lead = np.array([0.1, 0.2]), np.ones(2)
+    entered = advance_grid(f, psi, lead, dt, (0.65, 0.0), dxi)
+    assert entered == (2, 0)
+    assert psi[0] == pytest.approx(0.4, abs=1e-15) and psi[1] == 0.2
+    np.testing.assert_array_equal(f[0, 0, 3:7], [1, 2, 3, 4])             # (zk: shifted, not changed)
+    np.testing.assert_array_equal(f[1, 0, 3:7], np.array([1, 2, 3, 4]) + dt)  # (age: shifted after + dt)
+    np.testing.assert_array_equal(f[2, 0, 3:7], np.array([1, 2, 3, 4]) + 0.65 * dt)
+    np.testing.assert_array_equal(f[:, 0, 0], 0.0)
+    np.testing.assert_array_equal(f[1, 1, 1:-1], np.arange(1.0, n + 1) + dt)  # at rest: age only
+    np.testing.assert_array_equal(f[2, 1, 1:-1], np.arange(1.0, n + 1))
+    np.testing.assert_array_equal(f[0, 1, 0], 9.0)
+
+
+def test_a_reversal_flips_the_cells_and_mirrors_the_offset():
+    # by hand: the crawler led at the front (+1) and now moves backwards by 0.1 m, less than a cell: the cells'
+    # order flips (6..1), ψ -> Δξ - ψ = 0.5 - 0.1 = 0.4, then + 0.1 = 0.5 = one grid line: one cell enters,
+    # ψ = 0, and the leading end is the rear (-1)
+    n, dxi = 6, 0.5
+    f = np.zeros((4, 2, n + 2))
+    f[0, :, 1:-1] = np.arange(1.0, n + 1)
+    psi, lead = np.array([0.1, 0.1]), np.ones(2)
+    entered = advance_grid(f, psi, lead, 1.0, (-0.1, 0.0), dxi)
+    assert entered == (1, 0) and lead.tolist() == [-1.0, 1.0]
+    assert psi[0] == pytest.approx(0.0, abs=1e-15)
+    np.testing.assert_array_equal(f[0, 0, 2:7], [6, 5, 4, 3, 2])
+
+
+def test_a_step_over_more_than_the_contact_length_renews_every_cell():
+    # ψ + |u| dt = 0 + 10 m over a grid of 3 m: every cell is fresh soil (entered = n), ψ = 10 mod 0.5 = 0
+    n, dxi = 6, 0.5
+    f = np.ones((4, 2, n + 2))
+    psi, lead = np.zeros(2), np.ones(2)
+    assert advance_grid(f, psi, lead, 10.0, (1.0, 1.0), dxi) == (n, n)
+    assert psi.tolist() == [0.0, 0.0]

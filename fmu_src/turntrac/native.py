@@ -31,7 +31,7 @@ def library_path(system=None, machine=None):
 
 def load(path=None):
     """The kernel's functions, with their signatures, from ``path`` (default: this platform's library):
-    (powerlaw_quadrature, cell_outputs)."""
+    (powerlaw_quadrature, cell_outputs, advance_grid)."""
     path = library_path() if path is None else path
     if not os.path.isfile(path):
         raise ImportError(f"turntrac's compiled kernel {path} is missing: build it with "
@@ -41,19 +41,34 @@ def load(path=None):
     except OSError as err:
         raise ImportError(f"turntrac's compiled kernel {path} cannot be loaded: {err}") from err
     p, i, x = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
-    signatures = {
-        "turntrac_powerlaw_quadrature": [i, p, p, x, p, p, p],  # m, d, y, cap, weight, work, out
-        # m, psi, dxi, L, z_min, z, q, tau, cap, d, weight, work, out
-        "turntrac_cell_outputs": [i, p, x, x, x, p, p, p, x, p, p, p, p],
-    }
-    functions = []
-    for name, argtypes in signatures.items():
-        fn = getattr(lib, name)
-        fn.restype, fn.argtypes = None, argtypes
-        functions.append(fn)
-    return functions
+    quadrature = lib.turntrac_powerlaw_quadrature
+    quadrature.restype, quadrature.argtypes = None, [i, p, p, x, p, p, p]  # m, d, y, cap, weight, work, out
+    outputs = lib.turntrac_cell_outputs
+    outputs.restype, outputs.argtypes = None, [p]  # the address of a CellArguments
+    grid = lib.turntrac_advance_grid
+    grid.restype, grid.argtypes = None, [p]  # the address of a GridArguments
+    return quadrature, outputs, grid
 
 
-#: turntrac_powerlaw_quadrature(m, d, y, cap, weight, work, out) and turntrac_cell_outputs(m, psi, dxi, L,
-#: z_min, z, q, tau, cap, d, weight, work, out): see quadrature_kernel.c (pointers as integers, or None)
-powerlaw_quadrature, cell_outputs = load()
+class CellArguments(ctypes.Structure):
+    """The arguments of turntrac_cell_outputs (struct turntrac_cells of quadrature_kernel.c, field by field)."""
+
+    _fields_ = [("m", ctypes.c_int), ("with_q", ctypes.c_int), ("with_tau", ctypes.c_int),
+                ("dxi", ctypes.c_double), ("L", ctypes.c_double), ("z_min", ctypes.c_double),
+                ("cap", ctypes.c_double), ("psi", ctypes.c_void_p), ("z", ctypes.c_void_p), ("q", ctypes.c_void_p),
+                ("tau", ctypes.c_void_p), ("d", ctypes.c_void_p), ("weight", ctypes.c_void_p),
+                ("work", ctypes.c_void_p), ("out", ctypes.c_void_p)]
+
+
+class GridArguments(ctypes.Structure):
+    """The arguments of turntrac_advance_grid (struct turntrac_grid of quadrature_kernel.c, field by field)."""
+
+    _fields_ = [("n", ctypes.c_int), ("entered0", ctypes.c_int), ("entered1", ctypes.c_int),
+                ("dt", ctypes.c_double), ("dxi", ctypes.c_double), ("u0", ctypes.c_double), ("u1", ctypes.c_double),
+                ("f", ctypes.c_void_p), ("psi", ctypes.c_void_p), ("lead", ctypes.c_void_p)]
+
+
+#: turntrac_powerlaw_quadrature(m, d, y, cap, weight, work, out), turntrac_cell_outputs(address of a
+#: CellArguments) and turntrac_advance_grid(address of a GridArguments): see quadrature_kernel.c (pointers
+#: as integers)
+powerlaw_quadrature, cell_outputs, advance_grid = load()

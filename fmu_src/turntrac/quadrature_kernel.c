@@ -1,7 +1,8 @@
-/* The numerics of the soil cells' outputs (turntrac/soil_cells.py: SoilCells.outputs, _PowerLawQuadrature).
+/* The numerics of the soil cells (turntrac/soil_cells.py): their grid's motion (SoilCells.advance) and their
+ * outputs (SoilCells.outputs, _PowerLawQuadrature).
  *
- * Numerics only: no equation of the model is written here (the sinkage and the shear stress of Eqs 1-2
- * come in as numbers, computed by the package's numpy code).
+ * Numerics only: no equation of the model is written here (the creep and the fresh soil of Eq 1, the sinkage
+ * and the shear stress of Eq 2 are computed by the package's numpy code and come in as numbers).
  * Compiled by build_native.py into turntrac/lib/<platform>/ and called through ctypes (turntrac/native.py):
  * one call instead of some twenty numpy calls on arrays of a few hundred numbers, whose cost is the calls.
  * Standard C99 and libm only; no global state (every buffer is the caller's), so instances and threads
@@ -27,6 +28,7 @@
  * the rule without it.
  */
 #include <math.h>
+#include <string.h>
 
 /* ∫ min(P, cap) over interval j of one crawler's row (d, y), where the interpolant P crosses the cap: the
  * power law through the interval's uncapped ends (the next interval's exponent for an interval from d = 0,
@@ -151,34 +153,104 @@ static double trailing(double b, double n, double w, double floor)
     return x < floor ? floor : x; /* (a NaN stays NaN, as Python's max(x, floor)) */
 }
 
-/* The outputs of the soil cells from their fields, per crawler c (rows of m = N + 2 columns: the
- * leading-end point, the N cells, the trailing end):
+/* The arguments of turntrac_cell_outputs, in one struct: a call through ctypes costs about 0.1 µs an
+ * argument (turntrac/native.py declares the same fields, in this order). */
+struct turntrac_cells {
+    int m;                 /* columns per crawler, N + 2: the leading-end point, the N cells, the trailing end */
+    int with_q, with_tau;  /* whether to compute out[4 + c] from q, out[6 + c] from tau */
+    double dxi, L;         /* the cell spacing and the contact length [m] */
+    double z_min, cap;     /* the bound of z (σ/Ẽ1) [m]; the cap of τ (INFINITY for none) [Pa] */
+    const double *psi;     /* (2): the distance of the first cell behind the leading end [m] */
+    const double *z, *q;   /* (2, m): the sinkage [m] and ∫z dt [m·s] (their trailing-end columns not read) */
+    double *tau;           /* (2, m): the shear stress [Pa]; its trailing-end column is written */
+    const double *d, *weight;
+    double *work, *out;    /* as for turntrac_powerlaw_quadrature; out: 8 doubles */
+};
+
+/* The outputs of the soil cells from their fields, per crawler c:
  *   out[c]      mean sinkage (1/L)∫z over the contact length, trapezoid rule on the grid 0, ψ, ψ + Δξ, ...,
  *               L, with z at the trailing end extrapolated (out[2 + c]);
  *   out[2 + c]  the rut depth: z extrapolated to the trailing end, at least z_min;
- *   out[4 + c]  q extrapolated to the trailing end, at least 0 (when q is not NULL; else untouched);
- *   out[6 + c]  ∫ min(τ, cap) over the contact length by the power-law rule (when tau is not NULL; else
- *               untouched), τ at the trailing end extrapolated (at least 0) and written to its last column.
- * psi (2): the distance of the first cell behind the leading end; d (2, m): the distances, as for
- * turntrac_powerlaw_quadrature; the trailing-end columns of z and q are not read. */
-void turntrac_cell_outputs(int m, const double *psi, double dxi, double L, double z_min, const double *z,
-                           const double *q, double *tau, double cap, const double *d, const double *weight,
-                           double *work, double *out)
+ *   out[4 + c]  q extrapolated to the trailing end, at least 0 (with_q; else untouched);
+ *   out[6 + c]  ∫ min(τ, cap) over the contact length by the power-law rule (with_tau; else untouched),
+ *               τ at the trailing end extrapolated (at least 0) and written to its last column. */
+void turntrac_cell_outputs(const struct turntrac_cells *a)
 {
-    int c, j, n = m - 2;
+    int c, j, m = a->m, n = m - 2;
     for (c = 0; c < 2; c++) {
-        const double *zc = z + c * m;
-        double p = psi[c], w = 1.0 - p / dxi, inner = 0.0;
+        const double *zc = a->z + c * m;
+        double p = a->psi[c], dxi = a->dxi, w = 1.0 - p / dxi, inner = 0.0;
         for (j = 1; j <= n; j++)
             inner += zc[j];
-        double zt = trailing(zc[n - 1], zc[n], w, z_min);
-        out[2 + c] = zt;
-        out[c] = (0.5 * p * (zc[0] + zc[1]) + dxi * (inner - 0.5 * (zc[1] + zc[n])) + 0.5 * (dxi - p) * (zc[n] + zt)) / L;
-        if (q)
-            out[4 + c] = trailing(q[c * m + n - 1], q[c * m + n], w, 0.0);
-        if (tau)
-            tau[c * m + m - 1] = trailing(tau[c * m + n - 1], tau[c * m + n], w, 0.0);
+        double zt = trailing(zc[n - 1], zc[n], w, a->z_min);
+        a->out[2 + c] = zt;
+        a->out[c] = (0.5 * p * (zc[0] + zc[1]) + dxi * (inner - 0.5 * (zc[1] + zc[n])) + 0.5 * (dxi - p) * (zc[n] + zt))
+                    / a->L;
+        if (a->with_q)
+            a->out[4 + c] = trailing(a->q[c * m + n - 1], a->q[c * m + n], w, 0.0);
+        if (a->with_tau)
+            a->tau[c * m + m - 1] = trailing(a->tau[c * m + n - 1], a->tau[c * m + n], w, 0.0);
     }
-    if (tau)
-        turntrac_powerlaw_quadrature(m, d, tau, cap, weight, work, out + 6);
+    if (a->with_tau)
+        turntrac_powerlaw_quadrature(m, a->d, a->tau, a->cap, a->weight, a->work, a->out + 6);
+}
+
+/* The arguments of turntrac_advance_grid (turntrac/native.py declares the same fields, in this order). */
+struct turntrac_grid {
+    int n;                     /* cells per crawler (the rows have n + 2 columns) */
+    int entered0, entered1;    /* out: how many cells of fresh soil enter at each crawler's leading end (0..n) */
+    double dt, dxi;            /* the step [s] and the cell spacing [m] */
+    double u0, u1;             /* the crawler speeds [m/s] */
+    double *f;                 /* (4, 2, n + 2): the fields ZK, AGE, SHEAR, Q of both crawlers */
+    double *psi, *lead;        /* (2): the grid offsets [m] and the leading ends (+1 front, -1 rear) */
+};
+
+/* The grid's part of a step of the soil cells over dt at constant crawler speeds (SoilCells.advance, after the
+ * creep of every cell): age + dt and shear + |u| dt in every column; for a moving crawler the point at the
+ * leading end is fresh (every field 0); a reversal flips the order of its cells (ψ -> Δξ - ψ, the other end
+ * leads); the offset moves by |u| dt, and the cells shift by the grid lines it crosses, at most n. The cells
+ * that enter (entered0/1, from the leading end) are left for the caller to fill with fresh soil. */
+void turntrac_advance_grid(struct turntrac_grid *g)
+{
+    int n = g->n, m = n + 2, c, j, k;
+    double *f = g->f, dt = g->dt, dxi = g->dxi;
+    for (c = 0; c < 2; c++) {
+        double u = c ? g->u1 : g->u0, inc = fabs(u) * dt;
+        double *age = f + (2 + c) * m, *shear = f + (4 + c) * m; /* rows [AGE][c], [SHEAR][c] */
+        int entered = 0;
+        for (j = 0; j < m; j++) {
+            age[j] += dt;
+            shear[j] += inc;
+        }
+        if (u != 0.0) {
+            double speed = fabs(u), direction = u > 0.0 ? 1.0 : -1.0;
+            for (k = 0; k < 4; k++)
+                f[(2 * k + c) * m] = 0.0; /* fresh soil at the leading end */
+            if (direction != g->lead[c]) { /* reversal: the other end leads now */
+                for (k = 0; k < 4; k++) {
+                    double *cells = f + (2 * k + c) * m + 1;
+                    for (j = 0; j < n / 2; j++) {
+                        double x = cells[j];
+                        cells[j] = cells[n - 1 - j];
+                        cells[n - 1 - j] = x;
+                    }
+                }
+                g->psi[c] = dxi - g->psi[c];
+                g->lead[c] = direction;
+            }
+            double moved = g->psi[c] + speed * dt, lines = floor(moved / dxi), psi = moved - lines * dxi;
+            g->psi[c] = psi < 0.0 ? 0.0 : psi;
+            if (lines > 0.0) {
+                entered = lines < n ? (int)lines : n;
+                for (k = 0; k < 4 && entered < n; k++) {
+                    double *cells = f + (2 * k + c) * m + 1;
+                    memmove(cells + entered, cells, (size_t)(n - entered) * sizeof(double));
+                }
+            }
+        }
+        if (c)
+            g->entered1 = entered;
+        else
+            g->entered0 = entered;
+    }
 }

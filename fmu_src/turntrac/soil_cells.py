@@ -35,7 +35,7 @@ import numpy as np
 
 from .resistance import shear_stress
 from .sinkage import _phi, kelvin_time
-from .native import cell_outputs, powerlaw_quadrature
+from .native import CellArguments, GridArguments, advance_grid, cell_outputs, powerlaw_quadrature
 from .xp import namespace
 
 #: Default number of cells per crawler (from the convergence study in tests/test_soil_state.py: the
@@ -119,18 +119,13 @@ class _Workspace:
 
     def __init__(self, cells):
         n, m, f = cells.n, cells.n + 2, cells.f
-        self.f, self.psi, self.L = f, cells.psi, cells.L
+        self.f, self.psi, self.lead, self.L = f, cells.psi, cells.lead, cells.L
         self.dxi = cells.L / n
         self.zk, self.q, self.age, self.shear = f[ZK], f[Q], f[AGE], f[SHEAR]
-        self.age_shear = f[AGE:SHEAR + 1]
-        self.inc = np.zeros((2, 2, 1))  # increments of age and shear over a step, per crawler
-        self.inc_flat = self.inc.reshape(4)
-        self.leading = (f[:, 0, 0], f[:, 1, 0])      # the point at the leading end, per crawler
-        self.leading_both = f[:, :, 0]
-        self.cells = (f[:, 0, 1:-1], f[:, 1, 1:-1])  # the cells, per crawler
-        self.entry = (f[:, 0, 1], f[:, 1, 1])        # the fields of the cell nearest the leading end
-        # a shift by one cell, per crawler: cells 0..N-2 move to 1..N-1 (numpy copies overlapping views safely)
-        self.shift_to, self.shift_from = (f[:, 0, 2:-1], f[:, 1, 2:-1]), (f[:, 0, 1:-2], f[:, 1, 1:-2])
+        # the arguments of the compiled kernel's turntrac_advance_grid (dt and the speeds set for each call)
+        self.grid_args = GridArguments(n=n, dxi=self.dxi, f=f.ctypes.data, psi=cells.psi.ctypes.data,
+                                       lead=cells.lead.ctypes.data)
+        self.grid_address = ctypes.addressof(self.grid_args)
         # sinkage and Eq (2)
         self.z = np.empty((2, m))
         self.eq2 = (np.empty((2, m)), np.empty((2, m)), np.empty((2, m)))
@@ -141,11 +136,14 @@ class _Workspace:
         self.d_cells = self.d[:, 1:-1]
         self.psi_column = cells.psi[:, None]
         self.grid = np.arange(n) * self.dxi
-        # the arguments of the compiled kernel's turntrac_cell_outputs that stay while these arrays do
+        # the arguments of the compiled kernel's turntrac_cell_outputs (the addresses stay while these arrays
+        # do; z_min, cap and what to compute are set for each call)
         quad, self.out = self.quadrature, (ctypes.c_double * 8)()
-        self.kernel_args = (m, cells.psi.ctypes.data, self.dxi, cells.L, self.z.ctypes.data, self.q.ctypes.data,
-                            self.eq2[0].ctypes.data, quad.d.ctypes.data, quad.weight.ctypes.data,
-                            quad.work.ctypes.data, ctypes.addressof(self.out))
+        self.kernel = CellArguments(m=m, dxi=self.dxi, L=cells.L, psi=cells.psi.ctypes.data, z=self.z.ctypes.data,
+                                    q=self.q.ctypes.data, tau=self.eq2[0].ctypes.data, d=quad.d.ctypes.data,
+                                    weight=quad.weight.ctypes.data, work=quad.work.ctypes.data,
+                                    out=ctypes.addressof(self.out))
+        self.kernel_address = ctypes.addressof(self.kernel)
 
     def distances(self):
         """The distances (2, N+2) for the current ψ, in the quadrature's work array."""
@@ -174,7 +172,7 @@ class SoilCells:
 
     def _workspace(self):
         ws = self._ws
-        if ws is None or ws.f is not self.f or ws.psi is not self.psi or ws.L != self.L:
+        if ws is None or ws.f is not self.f or ws.psi is not self.psi or ws.lead is not self.lead or ws.L != self.L:
             ws = self._ws = _Workspace(self)
         return ws
 
@@ -233,60 +231,32 @@ class SoilCells:
         # zk e^(-dt/T) + zk_eq (1 - e^(-dt/T)): no cancellation in the young cells, where zk << zk_eq
         zk *= decay
         zk += zk_eq * gain
-        # age + dt, shear + |u| dt (whole rows: the leading-end column is reset below for a moving crawler;
-        # a crawler at rest is not sheared)
+        # the grid, in the compiled kernel: age + dt, shear + |u| dt, fresh soil at the leading end of a moving
+        # crawler, reversals, the offsets ψ and the shifts by the grid lines crossed (a crawler at rest is
+        # not sheared: its cells creep in place)
         uf = float(u[0]), float(u[1])
-        inc = ws.inc_flat
-        inc[0] = inc[1] = dt
-        inc[2], inc[3] = abs(uf[0]) * dt, abs(uf[1]) * dt
-        ws.age_shear += ws.inc
-        dxi, n = ws.dxi, self.n
-        psi, lead = self.psi, self.lead
-        # the soil at the leading end of a moving crawler is fresh (both crawlers in one call, usually)
-        if uf[0] != 0.0 and uf[1] != 0.0:
-            ws.leading_both.fill(0.0)
-        elif uf[0] != 0.0 or uf[1] != 0.0:
-            ws.leading[0 if uf[0] != 0.0 else 1].fill(0.0)
-        for c in (0, 1):
-            uc = uf[c]
-            if uc == 0.0:
-                continue  # at rest: the cells creep in place
-            speed = abs(uc)
-            direction = 1.0 if uc > 0.0 else -1.0
-            if direction != lead.item(c):  # reversal: the other end leads now
-                cells = ws.cells[c]
-                cells[:] = cells[:, ::-1].copy()
-                psi[c] = dxi - psi.item(c)
-                lead[c] = direction
-            moved = psi.item(c) + speed * dt
-            k = math.floor(moved / dxi)
-            psi_c = max(moved - k * dxi, 0.0)
-            psi[c] = psi_c
-            if k == 0:
-                continue
-            self._enter(c, min(k, n), psi_c, speed, sigma, soil, T, ws)
+        grid = ws.grid_args
+        grid.dt, grid.u0, grid.u1 = dt, uf[0], uf[1]
+        advance_grid(ws.grid_address)
+        # the cells that entered at the leading end: fresh soil at its exact entry time (Eq 1)
+        k0, k1 = grid.entered0, grid.entered1
+        if k0:
+            self._enter(0, k0, self.psi.item(0), abs(uf[0]), sigma, soil, T)
+        if k1:
+            self._enter(1, k1, self.psi.item(1), abs(uf[1]), sigma, soil, T)
 
-    def _enter(self, c, k, psi_c, speed, sigma, soil, T, ws):
-        """Shift the cells of crawler ``c`` by ``k`` (1..N) places from the leading end and fill the first
-        ``k`` with fresh soil at its entry time (the distance behind the leading end over the speed)."""
-        n, dxi, cells = self.n, ws.dxi, ws.cells[c]
-        if k == 1:  # the usual case: one cell enters
-            ws.shift_to[c][...] = ws.shift_from[c]
-            entry = ws.entry[c]
-            entry[0], entry[1], entry[2], entry[3] = fresh_fields(psi_c / speed, speed, sigma, soil, T)
-            return
-        if k < n:
-            cells[:, k:] = cells[:, :n - k]
-        if k <= 4:  # a few entrants: scalar math is cheaper than numpy here
-            f, col = self.f, 1
+    def _enter(self, c, k, psi_c, speed, sigma, soil, T):
+        """Fill the first ``k`` (1..N) cells of crawler ``c`` with fresh soil at its entry time (the distance
+        behind the leading end over the speed), after the kernel shifted the cells by ``k`` places."""
+        f, dxi = self.f, self.L / self.n
+        if k <= 4:  # a few entrants (usually one): scalar math is cheaper than numpy here
+            col = 1
             for j in range(k):
                 f[ZK, c, col], f[AGE, c, col], f[SHEAR, c, col], f[Q, c, col] = fresh_fields(
                     (psi_c + j * dxi) / speed, speed, sigma, soil, T)
                 col += 1
         else:
-            new = fresh_fields((psi_c + np.arange(k) * dxi) / speed, speed, sigma, soil, T)
-            for field in (ZK, AGE, SHEAR, Q):
-                cells[field, :k] = new[field]
+            f[:, c, 1:k + 1] = fresh_fields((psi_c + np.arange(k) * dxi) / speed, speed, sigma, soil, T)
 
     # --- outputs ----------------------------------------------------------------------------------
     def outputs(self, u, sigma, b, soil, reading):
@@ -315,9 +285,9 @@ class SoilCells:
             if reading.shear_cap:
                 cap = soil.c + sigma * math.tan(soil.phi)
         # the trapezoid rule, the extrapolations and the power-law rule in the compiled kernel
-        m, psi, dxi, L, z, q, tau, d, weight, work, out = ws.kernel_args
-        cell_outputs(m, psi, dxi, L, z_min, z, q if printed else None, tau if crawler else None, cap, d, weight,
-                     work, out)
+        args = ws.kernel
+        args.z_min, args.cap, args.with_q, args.with_tau = z_min, cap, printed, crawler
+        cell_outputs(ws.kernel_address)
         mean0, mean1, rut0, rut1, q0, q1, r0, r1 = ws.out[:]
         mean = [mean0, mean1]
         Z = [q0, q1] if printed else mean
