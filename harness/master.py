@@ -410,8 +410,11 @@ class CoSimulation:
     def _driver(self, instances, funcs, keep):
         """``drive(commands, t)``: sets the driver's commands. For each set of (instance, input) keys a plan
         is made once: all Real inputs -> one buffer filled per call and one setReal per instance; else the
-        commands go through :meth:`Instance.set` (Integer, Boolean, and the errors of unknown names)."""
+        commands go through :meth:`Instance.set` (Integer, Boolean, and the errors of unknown names).
+        Real commands equal to those the plan set last are not set again when no connection writes to
+        any of those inputs (the FMU still holds them: a constant command costs no setReal per step)."""
         plans = {}
+        connected = {(c.target, c.input) for c in self.connections}
 
         def drive(commands, t):
             if not commands:
@@ -421,17 +424,23 @@ class CoSimulation:
             if plan is False:
                 if len(plans) >= 256:  # a driver with ever new key sets: keep the cache small
                     plans.clear()
-                plan = plans[key] = self._driver_plan(instances, funcs, key, keep)
+                plan = self._driver_plan(instances, funcs, key, keep)
+                # [perm, buffer, groups, the values set last or None, whether the FMUs hold them]
+                plan = plans[key] = None if plan is None else [*plan, None, not connected.intersection(key)]
             if plan is None:
                 self._drive(instances, commands, t)
                 return
-            perm, buffer, groups = plan
+            perm, buffer, groups, last, held = plan
             values = [float(v) for v in commands.values()]
+            if values == last:
+                return
             buffer[:] = values if perm is None else [values[j] for j in perm]
             for inst, set_real, component, vrs, n, address in groups:
                 status = set_real(component, vrs, n, address)
                 if status > _WARNING:
                     raise _failure(inst, "setReal", status, t)
+            if held:
+                plan[3] = values
 
         return drive
 

@@ -157,9 +157,41 @@ def test_a_failed_get_or_set_stops_the_run(fmu_path, vd_path, tmp_path, monkeypa
     monkeypatch.setattr(master.Instance, "c_functions", failing)
     parameters, (bl, br) = start_values()
     sim = CoSimulation({TERRAIN: fmu_path, VEHICLE: vd_path}, CONNECTIONS, parameters, H, RECORD)
-    with pytest.raises(CoSimulationError, match=message):
-        sim.run(10 * H, driver=lambda t: {(TERRAIN, "belt_left"): bl, (TERRAIN, "belt_right"): br})
+    with pytest.raises(CoSimulationError, match=message):  # (commands that change: set at every step)
+        sim.run(10 * H, driver=lambda t: {(TERRAIN, "belt_left"): bl * (1 + t), (TERRAIN, "belt_right"): br})
     assert list(tmp_path.iterdir()) == []  # extraction folders removed
+
+
+def test_constant_commands_are_set_once(fmu_path, vd_path, monkeypatch):
+    # the FMU holds an input until it is set again, and no connection writes the belt speeds: the driver's
+    # setReal on terrain happens at the start and when a command changes (at 5 H here), besides the
+    # exchange of every step; the results are those of the plain master, which sets them at every step
+    # (test_results_equal_a_plain_master), and bit for bit those of a run that sets them at every step
+    c_functions = Instance.c_functions
+    sets = []
+
+    def counting(self):
+        get, set_real, step = c_functions(self)
+        if self.name != TERRAIN:
+            return get, set_real, step
+
+        def counted(component, vrs, n, values):
+            sets.append(n)
+            return set_real(component, vrs, n, values)
+        return get, counted, step
+
+    monkeypatch.setattr(master.Instance, "c_functions", counting)
+    parameters, (bl, br) = start_values()
+    sim = CoSimulation({TERRAIN: fmu_path, VEHICLE: vd_path}, CONNECTIONS, parameters, H, RECORD)
+    held = sim.run(10 * H, driver=lambda t: {(TERRAIN, "belt_left"): bl if t < 4.5 * H else 0.9 * bl,
+                                              (TERRAIN, "belt_right"): br})
+    n_exchange = sum(1 for c in CONNECTIONS if c.target == TERRAIN)
+    assert sets.count(2) == 2                 # the two belt speeds: at t0, and at 5 H when the left one changes
+    assert sets.count(n_exchange) == 1 + 10   # the exchange: at initialisation and after every step
+    expected = plain_master({TERRAIN: fmu_path, VEHICLE: vd_path}, CONNECTIONS, parameters, RECORD, 10,
+                            "gauss-seidel", lambda t: {(TERRAIN, "belt_left"): bl if t < 4.5 * H else 0.9 * bl,
+                                                       (TERRAIN, "belt_right"): br})
+    np.testing.assert_array_equal(as_array(held), expected)
 
 
 def test_driver_errors_name_the_variable(fmu_path, vd_path):
