@@ -116,7 +116,35 @@ def test_the_fmu_carries_the_kernel_for_both_platforms_of_its_binaries(fmu_path)
             assert f"resources/turntrac/lib/{folder}/{file}" in names
         assert platforms == {folder for folder, _ in native.LIBRARIES.values()}
         dll = z.read("resources/turntrac/lib/win64/turntrac_kernels.dll")
-    assert dll[:2] == b"MZ" and b"turntrac_powerlaw_quadrature\x00" in dll
+    assert {"turntrac_powerlaw_quadrature", "turntrac_cell_outputs", "turntrac_advance_grid"} <= pe_exports(dll)
+
+
+def pe_exports(image):
+    """Names in the export table of a PE32+ image (the layout of Microsoft's PE/COFF specification)."""
+    import struct
+
+    assert image[:2] == b"MZ"
+    pe = struct.unpack_from("<I", image, 0x3C)[0]
+    assert image[pe:pe + 4] == b"PE\0\0"
+    _, n_sections, _, _, _, optional_size, _ = struct.unpack_from("<HHIIIHH", image, pe + 4)  # COFF header
+    optional = pe + 24
+    assert struct.unpack_from("<H", image, optional)[0] == 0x20B  # PE32+
+    export_rva = struct.unpack_from("<I", image, optional + 112)[0]  # data directory 0: the export table
+    sections = [struct.unpack_from("<IIII", image, optional + optional_size + 40 * k + 8)
+                for k in range(n_sections)]  # (virtual size, virtual address, raw size, raw pointer)
+
+    def offset(rva):
+        for size, address, raw_size, raw in sections:
+            if address <= rva < address + max(size, raw_size):
+                return raw + rva - address
+        raise ValueError(f"RVA {rva:#x} outside every section")
+
+    n_names, _, names_rva = struct.unpack_from("<III", image, offset(export_rva) + 24)
+    names = set()
+    for k in range(n_names):
+        at = offset(struct.unpack_from("<I", image, offset(names_rva) + 4 * k)[0])
+        names.add(image[at:image.index(b"\0", at)].decode())
+    return names
 
 
 def cell_outputs(psi, L, n, z, q=None, tau=None, z_min=0.0, cap=math.inf):
@@ -229,3 +257,48 @@ def test_a_step_over_more_than_the_contact_length_renews_every_cell():
     psi, lead = np.zeros(2), np.ones(2)
     assert advance_grid(f, psi, lead, 10.0, (1.0, 1.0), dxi) == (n, n)
     assert psi.tolist() == [0.0, 0.0]
+
+
+def test_an_fmu_without_its_kernel_refuses_to_instantiate_with_the_reason(fmu_path, tmp_path):
+    # a broken FMU (its linux64 library removed) must not take the host down: fmi2Instantiate fails, the
+    # message names the missing library, and the host process carries on (a child process here, so that
+    # nothing of the failed instance stays in this one)
+    import subprocess
+    import sys
+
+    broken = tmp_path / "TerrainTrack.fmu"
+    with zipfile.ZipFile(fmu_path) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.infolist():
+            if not item.filename.endswith("lib/linux64/turntrac_kernels.so"):
+                dst.writestr(item, src.read(item))
+    script = f"""
+import shutil
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+md = read_model_description({str(broken)!r})
+d = extract({str(broken)!r})
+try:
+    FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="TerrainTrack", instanceName="x").instantiate(loggingOn=True)
+    print("INSTANTIATED")
+except Exception as err:
+    print("REFUSED", err)
+shutil.rmtree(d)
+print("HOST ALIVE")
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    out = done.stdout + done.stderr
+    assert done.returncode == 0, out
+    assert "REFUSED" in out and "HOST ALIVE" in out and "INSTANTIATED" not in out
+    assert "turntrac_kernels.so is missing" in out
+
+
+def test_the_kernel_is_only_given_arrays_of_the_shapes_it_reads():
+    # the C code trusts the addresses it is given: the Python side refuses anything else before a call
+    from turntrac.soil_cells import SoilCells
+
+    with pytest.raises(ValueError, match=r"m = 3 columns per crawler is outside its valid range \[4, inf\)"):
+        _PowerLawQuadrature(3)
+    cells = SoilCells(10, 3.3)
+    cells.psi = np.zeros(2, dtype=np.float32)
+    with pytest.raises(TypeError, match="psi must be a C-contiguous float64 array of shape"):
+        cells.outputs((1.0, 1.0), 3e4, 1.0, None, None)

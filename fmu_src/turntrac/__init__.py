@@ -1,7 +1,8 @@
 """turntrac: steady turning traction of a twin-crawler vehicle on rheological deep-sea sediment.
 
 Pure functions (standard library and numpy only) implementing Xu, Rao & Ma's turning-traction model,
-Eqs (1)-(13), in the two readings of ``SPEC.md``. Shipped inside the FMUs as a project file; used
+Eqs (1)-(13), in the two readings of ``SPEC.md``; the soil cells' numerics (no equation of the model) in a
+small C kernel loaded with ctypes (``native.py``). Shipped inside the FMUs as a project file; used
 unchanged by the harness, the sweeps and the tests.
 """
 

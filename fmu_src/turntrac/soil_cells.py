@@ -87,6 +87,8 @@ class _PowerLawQuadrature:
     """
 
     def __init__(self, m):
+        if not m >= 4:  # (the kernel reads three intervals of each crawler from its leading end)
+            raise ValueError(f"m = {m!r} columns per crawler is outside its valid range [4, inf)")
         self.m = m
         self.d = np.zeros((2, m))
         # the curvature correction's weight of each interval of both crawlers as one run of columns (the
@@ -119,6 +121,11 @@ class _Workspace:
 
     def __init__(self, cells):
         n, m, f = cells.n, cells.n + 2, cells.f
+        # the compiled kernel takes the addresses of these arrays as C doubles of these shapes
+        for name, array, shape in (("f", f, (4, 2, m)), ("psi", cells.psi, (2,)), ("lead", cells.lead, (2,))):
+            if array.dtype != np.float64 or array.shape != shape or not array.flags.c_contiguous:
+                raise TypeError(f"the soil cells' {name} must be a C-contiguous float64 array of shape {shape}, "
+                                f"not {array.dtype} {array.shape}")
         self.f, self.psi, self.lead, self.L = f, cells.psi, cells.lead, cells.L
         self.dxi = cells.L / n
         self.zk, self.q, self.age, self.shear = f[ZK], f[Q], f[AGE], f[SHEAR]
