@@ -1,6 +1,7 @@
 """Shared fixtures: the built FMU (built into a temporary folder when build/ has none)."""
 
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -19,32 +20,28 @@ def _fresh(fmu):
     return fmu.stat().st_mtime >= max(p.stat().st_mtime for p in sources)
 
 
+def _built(name, out):
+    """``name``.fmu built and validated by build_fmu.py into ``out``, in a child process: the builder imports
+    the slave, and with it the FMU's private copy of turntrac, which must not stay in this process (an
+    instance would then run the build's copy instead of its own resources)."""
+    done = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--out", str(out), "--no-ssp", name],
+                          capture_output=True, text=True, cwd=str(ROOT))
+    assert done.returncode == 0, done.stdout + done.stderr
+    return out / f"{name}.fmu"
+
+
 @pytest.fixture(scope="session")
 def fmu_path(tmp_path_factory):
     """Path of TerrainTrack.fmu, built by build_fmu.py and valid."""
     fmu = ROOT / "build" / "TerrainTrack.fmu"
-    if _fresh(fmu):
-        return fmu
-    import build_fmu
-
-    out = tmp_path_factory.mktemp("build")
-    path = build_fmu.build("TerrainTrack", out)
-    problems = build_fmu.check(path)
-    assert problems == []
-    return path
+    return fmu if _fresh(fmu) else _built("TerrainTrack", tmp_path_factory.mktemp("build"))
 
 
 @pytest.fixture(scope="session")
 def vd_path(tmp_path_factory):
     """Path of VehicleDynamics.fmu, built by build_fmu.py and valid."""
     fmu = ROOT / "build" / "VehicleDynamics.fmu"
-    if _fresh(fmu):
-        return fmu
-    import build_fmu
-
-    path = build_fmu.build("VehicleDynamics", tmp_path_factory.mktemp("build_vd"))
-    assert build_fmu.check(path) == []
-    return path
+    return fmu if _fresh(fmu) else _built("VehicleDynamics", tmp_path_factory.mktemp("build_vd"))
 
 
 class Slave:
