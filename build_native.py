@@ -11,6 +11,7 @@ The first build for win64 also builds zig's MinGW runtime into zig's cache (abou
 """
 
 import argparse
+import os
 import shutil
 import subprocess
 import sys
@@ -22,9 +23,10 @@ PACKAGE = HERE / "fmu_src" / "turntrac"
 SOURCE = PACKAGE / "quadrature_kernel.c"
 LIB_DIR = PACKAGE / "lib"
 
-#: platform folder -> (zig target, library file name, extra flags); the names turntrac.native looks for
+#: platform folder -> (zig target, library file name, extra flags); the names turntrac.native looks for.
+#: Linux: against glibc 2.17 (manylinux2014, as numpy's wheels), so that any host numpy runs on loads it
 TARGETS = {
-    "linux64": ("x86_64-linux-gnu", "turntrac_kernels.so", ["-fPIC"]),
+    "linux64": ("x86_64-linux-gnu.2.17", "turntrac_kernels.so", ["-fPIC"]),
     "win64": ("x86_64-windows-gnu", "turntrac_kernels.dll", []),
 }
 #: strict IEEE arithmetic (no contraction into FMAs, no fast-math), baseline x86-64, no debug information
@@ -49,7 +51,11 @@ def compile_one(platform):
         if done.returncode != 0 or not out.exists():
             raise RuntimeError(f"compiling {SOURCE.name} for {platform} failed (status {done.returncode}):\n"
                                f"{' '.join(cmd)}\n{done.stdout}{done.stderr}")
-        shutil.copy2(out, dest)
+        # a new file renamed over the old one, never written into it: a process that has the old library
+        # loaded (mapped) keeps it intact (copying into it crashed such a process)
+        staged = dest.with_name(dest.name + ".new")
+        shutil.copy2(out, staged)
+        os.replace(staged, dest)
     return dest
 
 

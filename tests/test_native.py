@@ -302,3 +302,13 @@ def test_the_kernel_is_only_given_arrays_of_the_shapes_it_reads():
     cells.psi = np.zeros(2, dtype=np.float32)
     with pytest.raises(TypeError, match="psi must be a C-contiguous float64 array of shape"):
         cells.outputs((1.0, 1.0), 3e4, 1.0, None, None)
+
+
+def test_the_linux_library_needs_no_glibc_newer_than_numpys_wheels():
+    # build_native.py links against glibc 2.17 (manylinux2014, numpy's wheels): the versions the library
+    # asks for are named in its dynamic string table; a default zig (or gcc) build asks for GLIBC_2.29 (exp, log)
+    import re
+
+    image = open(native.library_path("linux", "x86_64"), "rb").read()
+    versions = {tuple(map(int, v)) for v in re.findall(rb"GLIBC_(\d+)\.(\d+)", image)}
+    assert versions and max(versions) <= (2, 17), sorted(versions)
