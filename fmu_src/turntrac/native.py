@@ -1,5 +1,5 @@
-"""The soil cells' compiled kernel (``quadrature_kernel.c``: the numerics of their outputs), loaded with
-ctypes: standard library only.
+"""The soil cells' compiled kernel (``quadrature_kernel.c``: the numerics of their grid and of their
+outputs), loaded with ctypes: standard library only.
 
 ``build_native.py`` compiles it into ``lib/<platform>/`` beside this file (the FMUs carry that folder in
 their copy of the package), for the platforms of pythonfmu's binaries: linux64 and win64. The library is
