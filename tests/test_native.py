@@ -1,5 +1,6 @@
 """The compiled kernel (turntrac/quadrature_kernel.c through turntrac.native): the power-law quadrature
-against closed forms, its fallbacks by hand, and the loading errors."""
+against closed forms and its fallbacks by hand, the cells' outputs of linear fields and their bounds, the
+grid's motion by hand, the guards before a call, the loading errors and the libraries the FMU carries."""
 
 import ctypes
 import math
@@ -54,8 +55,8 @@ def test_a_power_reaching_the_cap_inside_an_interval_is_split_there_exactly():
 
 def test_a_sum_of_powers_converges_at_third_order_or_better():
     # y = d + d^3 (two powers, as Eq 2 along steadily moving soil): ∫0^L = L^2/2 + L^4/4. With the curvature
-    # correction the error falls by at least 8 per halving of the cells (N^-3; the plain power-law rule,
-    # N^-2, would give 4)
+    # correction the error falls like N^-3 or faster, by 8 or more per doubling of the cells (measured 8.8 to
+    # 10.2; the test asks > 7); the plain power-law rule, N^-2, would give 4
     L = 3.3
     expected = L ** 2 / 2 + L ** 4 / 4
     errors = []
