@@ -411,10 +411,11 @@ class CoSimulation:
         """``drive(commands, t)``: sets the driver's commands. For each set of (instance, input) keys a plan
         is made once: all Real inputs -> one buffer filled per call and one setReal per instance; else the
         commands go through :meth:`Instance.set` (Integer, Boolean, and the errors of unknown names).
-        Real commands equal to those the plan set last are not set again when no connection writes to
+        Real commands equal to those set at the last call are not set again when no connection writes to
         any of those inputs (the FMU still holds them: a constant command costs no setReal per step)."""
         plans = {}
         connected = {(c.target, c.input) for c in self.connections}
+        last_set = [None]  # the plan whose values the FMUs hold (None: unknown, or another path set inputs)
 
         def drive(commands, t):
             if not commands:
@@ -428,19 +429,21 @@ class CoSimulation:
                 # [perm, buffer, groups, the values set last or None, whether the FMUs hold them]
                 plan = plans[key] = None if plan is None else [*plan, None, not connected.intersection(key)]
             if plan is None:
+                last_set[0] = None
                 self._drive(instances, commands, t)
                 return
             perm, buffer, groups, last, held = plan
             values = [float(v) for v in commands.values()]
-            if values == last:
+            if plan is last_set[0] and values == last:
                 return
+            last_set[0] = None
             buffer[:] = values if perm is None else [values[j] for j in perm]
             for inst, set_real, component, vrs, n, address in groups:
                 status = set_real(component, vrs, n, address)
                 if status > _WARNING:
                     raise _failure(inst, "setReal", status, t)
             if held:
-                plan[3] = values
+                plan[3], last_set[0] = values, plan
 
         return drive
 

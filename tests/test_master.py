@@ -199,3 +199,20 @@ def test_driver_errors_name_the_variable(fmu_path, vd_path):
     sim = CoSimulation({TERRAIN: fmu_path, VEHICLE: vd_path}, CONNECTIONS, parameters, H, RECORD)
     with pytest.raises(CoSimulationError, match="terrain: no variable 'belt_middle'"):
         sim.run(3 * H, driver=lambda t: {(TERRAIN, "belt_left"): 0.5, (TERRAIN, "belt_middle"): 0.5})
+
+
+def test_commands_held_by_one_key_set_are_set_again_after_another_changed_them(fmu_path, vd_path):
+    # the driver sets both belts, then the left one alone (to 0.9 of it), then both again at their first
+    # values: the left belt must go back to its first value although the two-key commands did not change
+    # since they were last set (the plain master, which sets every command every step, is the reference)
+    parameters, (bl, br) = start_values()
+
+    def driver(t):
+        if 3 * H < t < 6.5 * H:
+            return {(TERRAIN, "belt_left"): 0.9 * bl}
+        return {(TERRAIN, "belt_left"): bl, (TERRAIN, "belt_right"): br}
+
+    fmus = {TERRAIN: fmu_path, VEHICLE: vd_path}
+    got = CoSimulation(fmus, CONNECTIONS, parameters, H, RECORD).run(10 * H, driver=driver)
+    expected = plain_master(fmus, CONNECTIONS, parameters, RECORD, 10, "gauss-seidel", driver)
+    np.testing.assert_array_equal(as_array(got), expected)
