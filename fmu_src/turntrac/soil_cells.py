@@ -83,7 +83,9 @@ class _PowerLawQuadrature:
     is not finite.
 
     The rule runs in the compiled kernel ``quadrature_kernel.c`` (:mod:`turntrac.native`): one call, where
-    it took some twenty numpy calls on these few hundred numbers, whose cost was the calls.
+    it took some twenty numpy calls on these few hundred numbers, whose cost was the calls. A step of the
+    soil cells reaches it inside turntrac_cell_outputs (:meth:`SoilCells.outputs`), with this object's
+    buffers; calling the object runs the rule alone.
     """
 
     def __init__(self, m):
@@ -115,9 +117,9 @@ class _PowerLawQuadrature:
 
 
 class _Workspace:
-    """Work arrays of one :class:`SoilCells` and views into them and into its state, made once per
-    state arrays and contact length (a numpy view costs about as much as a small ufunc call, and a
-    step needs some thirty of them)."""
+    """Work arrays of one :class:`SoilCells`, views into them and into its state, and the compiled kernel's
+    arguments (addresses of these arrays), made once per state arrays and contact length (a numpy view
+    costs about as much as a small ufunc call)."""
 
     def __init__(self, cells):
         n, m, f = cells.n, cells.n + 2, cells.f
